@@ -157,3 +157,90 @@ def test_home_posture_from_the_srdf_and_sines_around_it():
     kinova = load_robot("kinova")  # SRDF values outside the URDF's range come back by 2π
     assert np.all(kinova.q_home > np.where(np.isfinite(kinova.lower), kinova.lower, -np.pi))
     assert np.all(kinova.q_home < np.where(np.isfinite(kinova.upper), kinova.upper, np.pi))
+
+
+# ------------------------------------------------------------------ locking and grippers
+def test_parse_lock_joints():
+    from thesis_ctl.errors import ConfigError
+    from thesis_ctl.loading import parse_lock_joints
+
+    assert parse_lock_joints("jointGripper") == {"jointGripper": None}
+    assert parse_lock_joints(" j1=0.5 , j2,j3=-1e-1 ") == {"j1": 0.5, "j2": None, "j3": -0.1}
+    assert parse_lock_joints("") == {}
+    for bad, match in (
+        ("j1=abc", "not a number"),
+        ("=1", "no joint name"),
+        ("j1,j1=2", "named twice"),
+        ("j1=nan", "not finite"),
+    ):
+        with pytest.raises(ConfigError, match=match):
+            parse_lock_joints(bad)
+
+
+def test_lock_joints_at_a_value_matches_pinocchios_reduced_model(tmp_path, rng):
+    """Locking j1 at 0.7 (mapping form) gives the dynamics of Pinocchio's own reduced model."""
+    path = _write(tmp_path, ARM.format(transmission=""))
+    r = load_robot(path, lock_joints={"j2": 0.7})
+    assert r.n == 1 and r.locked_joints == {"j2": 0.7}
+    full = load_robot(path)
+    ref = pin.buildReducedModel(full.model, [full.model.getJointId("j2")], np.array([0.0, 0.7]))
+    for _ in range(5):
+        q, v, a = rng.standard_normal(1), rng.standard_normal(1), rng.standard_normal(1)
+        np.testing.assert_allclose(
+            r.rnea(q, v, a), pin.rnea(ref, ref.createData(), q, v, a), atol=1e-12
+        )
+    assert load_robot(path, lock_joints=["j2"]).locked_joints == {"j2": 0.0}
+    assert load_robot(path, lock_joints={"j2": None}).locked_joints == {"j2": 0.0}
+    with pytest.raises(ModelError, match="outside the joint's limits"):
+        load_robot(path, lock_joints={"j2": 3.0})
+    with pytest.raises(ModelError, match="a list of names or a mapping"):
+        load_robot(path, lock_joints="j2")
+
+
+@pytest.mark.parametrize(
+    ("name", "gripper", "n_arm"),
+    [
+        ("panda", {"panda_finger_joint1", "panda_finger_joint2"}, 7),
+        ("z1", {"jointGripper"}, 6),
+        ("so100", {"gripper"}, 5),
+        ("talos_arm", {"gripper_left_joint"}, 6),
+    ],
+)
+def test_gripper_joints_of_example_robot_data_arms_are_locked_by_default(name, gripper, n_arm):
+    """One rule: the joints that open and close the gripper are locked (and listed)."""
+    r = load_robot(name)
+    assert set(r.locked_joints) == gripper and r.n == n_arm
+    assert not gripper & set(r.joint_names)
+    assert all(jn in r.describe() for jn in gripper)
+
+
+def test_default_locks_follow_the_rule_on_every_fixed_base_arm():
+    """Every finger/gripper joint of a loadable fixed-base example-robot-data arm is locked by
+    default, except wrist joints named after the gripper (``*GripperYaw``) and finger_edu, whose
+    joints are the robot."""
+    import re
+
+    from thesis_ctl.loading import DEFAULT_LOCKS, example_robot_data_names, resolve_source
+
+    finger = re.compile(r"finger|gripper", re.IGNORECASE)
+    checked = 0
+    for name in example_robot_data_names():
+        try:
+            src = resolve_source(name)
+        except ModelError:
+            continue  # floating base or no URDF
+        if name == "finger_edu":
+            continue
+        from lxml import etree
+
+        root = etree.fromstring(src.path.read_bytes())
+        movable = [j.get("name") for j in root.findall("joint") if j.get("type") != "fixed"]
+        expected = {j for j in movable if finger.search(j) and not j.endswith("GripperYaw")}
+        assert expected == set(DEFAULT_LOCKS.get(name, ())), name
+        checked += 1
+    assert checked >= 20
+
+
+def test_z1_keeps_its_gripper_when_asked():
+    r = load_robot("z1", lock_joints=())
+    assert r.n == 7 and r.joint_names[-1] == "jointGripper" and r.locked_joints == {}

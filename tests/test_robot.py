@@ -280,3 +280,174 @@ def test_with_payload_errors(ur5):
         ur5.with_payload(-1.0, "tool0")
     with pytest.raises(ModelError, match="fixed to the base"):
         ur5.with_payload(1.0, "universe")
+
+
+# ------------------------------------------------------------------ derivation and identity
+def _same(a, b) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.array_equal(np.asarray(a), np.asarray(b))
+    return a == b
+
+
+def _derivations(r: Robot):
+    frame = r.model.frames[-1].name
+    return {
+        "copy": (r.copy(), set()),
+        "with_parameters": (r.with_parameters(r.parameters()), {"physical"}),
+        "with_payload": (r.with_payload(0.0, frame), {"point_masses"}),
+    }
+
+
+@pytest.mark.parametrize("name", ["panda", "thesis_3dof", "thesis_2dof_payload_exact"])
+def test_every_derived_robot_keeps_every_attribute(name):
+    """Attributes are enumerated from the object itself (vars), so a new one cannot be missed;
+    only the fresh model/data and what the derivation is meant to change may differ."""
+    from thesis_ctl import load_robot
+
+    r = load_robot(name)
+    r.physical = True  # with_parameters must reset it; the others keep it
+    r._base_parameters = r.base_parameters(n_samples=30)
+    attributes = set(vars(r))
+    assert {"q_home", "urdf_xml", "locked_joints", "thesis_arm", "name"} <= attributes
+    for how, (d, may_change) in _derivations(r).items():
+        assert set(vars(d)) == attributes, how
+        assert d.model is not r.model and d.data is not r.data, how
+        for key in attributes - {"model", "data"} - may_change:
+            assert _same(getattr(d, key), getattr(r, key)), (how, key)
+            value = getattr(r, key)
+            if isinstance(value, np.ndarray | dict | list) and len(value):
+                assert getattr(d, key) is not value, (how, key)  # a copy, not shared
+    assert _derivations(r)["with_parameters"][0].physical is False
+    assert r.with_parameters(r.parameters(), name="estimate").name == "estimate"
+
+
+def test_derived_robot_is_independent_of_the_original():
+    from thesis_ctl import load_robot
+
+    r = load_robot("panda")
+    d = r.copy()
+    d.q_home[0] += 1.0
+    d.locked_joints["x"] = 1.0
+    assert "x" not in r.locked_joints and r.q_home[0] != d.q_home[0]
+
+
+def test_zero_payload_keeps_the_home_posture_and_the_reference():
+    """The Panda case: a 0 kg payload must not move the default reference."""
+    from thesis_ctl import load_robot
+    from thesis_ctl.experiments import reference_for
+
+    r = load_robot("panda")
+    p = r.with_payload(0.0, "panda_link8")
+    np.testing.assert_array_equal(p.q_home, r.q_home)
+    for t in (0.0, 0.7):
+        for x, y in zip(reference_for(p)(t), reference_for(r)(t), strict=True):
+            np.testing.assert_array_equal(x, y)
+    np.testing.assert_allclose(p.parameters(), r.parameters(), atol=1e-12)
+
+
+def test_with_parameters_on_a_thesis_arm_keeps_printed_gains_and_hand_regressor():
+    from thesis_ctl import load_robot
+    from thesis_ctl.controllers import make
+    from thesis_ctl.parameters import ThesisParameterization
+
+    r = load_robot("thesis_3dof")
+    est = r.with_parameters(r.parameters())
+    assert est.thesis_arm == r.thesis_arm == "thesis_3dof" and est.name == r.name
+    law = make("whitcomb", est)
+    K1 = np.asarray(law.gains["K1"])  # a matrix today, a vector of the diagonal after "laws"
+    np.testing.assert_array_equal(np.diag(K1) if K1.ndim == 2 else K1, [65.0, 50.0, 25.0])
+    assert isinstance(law.param, ThesisParameterization)
+
+
+def test_identity_is_the_field_not_the_name():
+    """A robot merely *named* like a thesis arm is not one; a renamed thesis arm still is."""
+    from thesis_ctl import load_robot
+    from thesis_ctl.controllers import Controller, make
+    from thesis_ctl.parameters import hand_regressor_for
+
+    r = load_robot("thesis_3dof")
+    impostor = Robot.from_model(r.model, name="thesis_3dof")
+    assert impostor.thesis_arm is None and hand_regressor_for(impostor) is None
+    whitcomb = type(make("whitcomb", r))
+    assert issubclass(whitcomb, Controller)
+    got, generic = whitcomb.default_gains(impostor), whitcomb.generic_gains(impostor)
+    assert set(got) == set(generic)
+    for key in got:
+        np.testing.assert_array_equal(got[key], generic[key])
+    assert not np.array_equal(got["K1"], whitcomb.default_gains(r)["K1"])
+    renamed = r.with_parameters(r.parameters(), name="anything")
+    assert hand_regressor_for(renamed) is not None
+    assert load_robot("ur5").thesis_arm is None
+
+
+def _imports_of(path) -> set[str]:
+    """thesis_ctl modules imported anywhere in a file (function bodies included), except under
+    ``if TYPE_CHECKING:`` (annotations only, never executed)."""
+    import ast
+
+    tree = ast.parse(path.read_text())
+    skip = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and getattr(node.test, "id", None) == "TYPE_CHECKING":
+            skip.update(id(n) for b in node.body for n in ast.walk(b))
+    out = set()
+    for node in ast.walk(tree):
+        if id(node) in skip:
+            continue
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            if node.module.startswith("thesis_ctl"):
+                if node.module != "thesis_ctl":  # the root package is always imported first
+                    out.add(node.module)
+                out.update(f"{node.module}.{a.name}" for a in node.names)
+        elif isinstance(node, ast.Import):
+            out.update(a.name for a in node.names if a.name.startswith("thesis_ctl"))
+    return out
+
+
+def test_no_import_cycle_through_the_robot_modules():
+    """robot, parameters, inertia, loading, validate and regressors sit in no import cycle,
+    function-level imports included; inertia is a leaf; nothing calls Robot's privates."""
+    from pathlib import Path
+
+    import thesis_ctl
+
+    root = Path(thesis_ctl.__file__).parent
+    modules = {}
+    for path in root.rglob("*.py"):
+        parts = path.relative_to(root.parent).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        modules[name] = path
+    graph = {m: {i for i in _imports_of(p) if i in modules and i != m} for m, p in modules.items()}
+    for m in list(graph):  # importing a.b runs the package a's __init__ first
+        for i in list(graph[m]):
+            pkg = i.rpartition(".")[0]
+            if pkg in modules and pkg != "thesis_ctl" and pkg != m:
+                graph[m].add(pkg)
+
+    def reaches(a, b):
+        seen, todo = set(), [a]
+        while todo:
+            x = todo.pop()
+            for y in graph.get(x, ()):
+                if y == b:
+                    return True
+                if y not in seen:
+                    seen.add(y)
+                    todo.append(y)
+        return False
+
+    mine = [
+        "thesis_ctl.robot",
+        "thesis_ctl.parameters",
+        "thesis_ctl.inertia",
+        "thesis_ctl.loading",
+        "thesis_ctl.validate",
+        "thesis_ctl.regressors",
+        "thesis_ctl.regressors.thesis",
+        "thesis_ctl.regressors.crosscheck",
+    ]
+    for m in mine:
+        assert not reaches(m, m), f"{m} is in an import cycle"
+    assert graph["thesis_ctl.inertia"] <= {"thesis_ctl.errors"}
+    assert "robot._slotine_li" not in modules["thesis_ctl.parameters"].read_text()
+    assert not hasattr(Robot, "_slotine_li")

@@ -44,8 +44,8 @@ def reference_for(robot, trajectory: str | None = None, seed: int = 0):
 
     if trajectory:
         spec = trajectory
-    elif robot.name.startswith("thesis_"):
-        spec = thesis_default_letters(robot.name.removesuffix("_exact"))
+    elif robot.thesis_arm is not None:
+        spec = thesis_default_letters(robot.thesis_arm.removesuffix("_exact"))
     else:
         spec = "sines"
     return make_reference(

@@ -26,6 +26,23 @@ URDF has no rotor-inertia field. We read Drake's extension inside ``<transmissio
 
 and set ``model.armature[joint] = rotor_inertia · gear_ratio²`` (the reflected rotor inertia,
 as Drake's MultibodyPlant does). ``gear_ratio`` defaults to 1.
+
+Locked joints and grippers
+--------------------------
+``load_robot(source, lock_joints=...)`` removes joints from the model, each held at a value:
+a list of names (each held at 0, clipped into its limits) or a mapping name → value (``None``
+for that default); :func:`parse_lock_joints` reads the CLI form ``NAME[=VALUE],...``.
+
+One rule for grippers: an example-robot-data arm is the manipulator alone, so the joints that
+open and close its gripper are locked by default (:data:`DEFAULT_LOCKS`: the Panda's two fingers,
+z1's ``jointGripper``, so100/so101's ``gripper``, talos_arm's ``gripper_left_joint``, the
+``*_GRIPPER_X*`` fingers of alex_sake_hands, and the fingers of baxter, bravo7_gripper and
+tiago_pro, which only load with them locked: mimic or massless fingers). In example-robot-data
+5.0.0 these are exactly the movable joints named ``*finger*`` or ``*gripper*``, except wrist
+joints named after the gripper (``LeftGripperYaw``), which are not fingers, and finger_edu's,
+which are the robot. The locked joints are listed by :meth:`Robot.describe` and in
+``Robot.locked_joints``; an explicit ``lock_joints`` replaces the default (``lock_joints=()``
+keeps the gripper as a joint). URDF files and the bundled arms lock nothing by default.
 """
 
 from __future__ import annotations
@@ -33,14 +50,16 @@ from __future__ import annotations
 import copy
 import math
 import os
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 from lxml import etree
 
-from thesis_ctl.errors import ModelError, UnknownNameError
+from thesis_ctl import validate
+from thesis_ctl.errors import ConfigError, ModelError, UnknownNameError
 from thesis_ctl.robot import Robot
 
 __all__ = [
@@ -50,16 +69,50 @@ __all__ = [
     "example_robot_data_names",
     "kinematic_tree",
     "load_robot",
+    "parse_lock_joints",
     "resolve_source",
 ]
 
 DRAKE_NS = "http://drake.mit.edu"
 BUNDLED_DIR = Path(__file__).resolve().parent / "urdf"
 
-#: Joints locked by default for example-robot-data names (an explicit ``lock_joints`` overrides).
+#: Gripper joints locked by default for example-robot-data names (an explicit ``lock_joints``
+#: replaces them): the joints that open and close the end effector (module docstring).
 DEFAULT_LOCKS: dict[str, tuple[str, ...]] = {
     "panda": ("panda_finger_joint1", "panda_finger_joint2"),
     "panda_collision": ("panda_finger_joint1", "panda_finger_joint2"),
+    "z1": ("jointGripper",),
+    "so100": ("gripper",),
+    "so101": ("gripper",),
+    "talos_arm": ("gripper_left_joint",),
+    "alex_sake_hands": (
+        "Left_GRIPPER_X1",
+        "Left_GRIPPER_X2",
+        "Right_GRIPPER_X1",
+        "Right_GRIPPER_X2",
+    ),
+    # mimic fingers: refused unless locked
+    "baxter": (
+        "l_gripper_l_finger_joint",
+        "l_gripper_r_finger_joint",
+        "r_gripper_l_finger_joint",
+        "r_gripper_r_finger_joint",
+    ),
+    # massless fingers: refused unless locked
+    "bravo7_gripper": ("bravo_finger1_joint", "bravo_finger2_joint"),
+    # mimic fingers: refused unless locked
+    "tiago_pro": tuple(
+        f"gripper_{side}_{j}"
+        for side in ("left", "right")
+        for j in (
+            "finger_joint",
+            "inner_finger_left_joint",
+            "inner_finger_right_joint",
+            "outer_finger_right_joint",
+            "fingertip_left_joint",
+            "fingertip_right_joint",
+        )
+    ),
 }
 
 #: example-robot-data-loaders 5.0.0 maps "ur3" to UR5Loader (it loads the 21 kg UR5); we take the
@@ -129,7 +182,7 @@ def resolve_source(source: str | os.PathLike) -> Source:
     from example_robot_data.robots_loader import ROBOTS, getModelPath
 
     if source in ROBOTS:
-        loader = _ERD_LOADER_FIXES.get(source, ROBOTS[source])
+        loader: Any = _ERD_LOADER_FIXES.get(source, ROBOTS[source])
         if isinstance(loader, str):
             from example_robot_data import robots_loader
 
@@ -152,10 +205,62 @@ def resolve_source(source: str | os.PathLike) -> Source:
     raise UnknownNameError("robot", source, list(bundled) + sorted(ROBOTS))
 
 
+def parse_lock_joints(text: str) -> dict[str, float | None]:
+    """Parse the CLI form of ``lock_joints``: ``NAME[=VALUE],...`` → {name: value or None}.
+
+    ``"jointGripper"`` → ``{"jointGripper": None}`` (held at the default, 0 clipped into its
+    limits); ``"j1=0.5,j2"`` → ``{"j1": 0.5, "j2": None}``. Blanks around items are ignored; an
+    empty text gives ``{}`` (lock nothing, i.e. no default locks either).
+
+    Raises
+    ------
+    ConfigError
+        An empty name, a value that is not a finite number, or a joint named twice.
+    """
+    out: dict[str, float | None] = {}
+    for item in text.split(","):
+        item = item.strip()
+        if not item:
+            continue
+        name, sep, raw = item.partition("=")
+        name = name.strip()
+        if not name:
+            raise ConfigError(f"--lock-joints: item {item!r} has no joint name (NAME[=VALUE])")
+        if name in out:
+            raise ConfigError(f"--lock-joints: joint {name!r} named twice")
+        value: float | None = None
+        if sep:
+            try:
+                value = float(raw)
+            except ValueError:
+                raise ConfigError(
+                    f"--lock-joints: {name}={raw.strip()!r} is not a number"
+                ) from None
+            if not math.isfinite(value):
+                raise ConfigError(f"--lock-joints: {name}={raw.strip()!r} is not finite")
+        out[name] = value
+    return out
+
+
+def _lock_map(
+    lock_joints: Mapping[str, float | None] | Sequence[str] | None, default: tuple[str, ...]
+) -> dict[str, float | None]:
+    if lock_joints is None:
+        return dict.fromkeys(default)
+    if isinstance(lock_joints, str):
+        raise ModelError(
+            f"lock_joints must be a list of names or a mapping name -> value, not the string "
+            f"{lock_joints!r} (parse_lock_joints reads 'NAME[=VALUE],...')"
+        )
+    if isinstance(lock_joints, Mapping):
+        return {str(k): (None if v is None else float(v)) for k, v in lock_joints.items()}
+    return dict.fromkeys(str(k) for k in lock_joints)
+
+
 def load_robot(
     source: str | os.PathLike,
     *,
-    lock_joints: list[str] | tuple[str, ...] | None = None,
+    lock_joints: Mapping[str, float | None] | Sequence[str] | None = None,
     allow_negative_armature: bool | None = None,
 ) -> Robot:
     """Load a fixed-base arm.
@@ -167,9 +272,12 @@ def load_robot(
         (``"thesis_3dof"``, ``"thesis_2dof_payload"``, ``"thesis_2dof_vertical"``, ...); or an
         example-robot-data name (``"ur5"``, ``"panda"``, ``"kinova"``, ...).
     lock_joints
-        Joint names to lock at their reference value (0, clipped into the joint's limits).
-        ``None`` means the default: Panda's two finger joints for ``"panda"``, nothing else.
-        Mimic joints are not supported by Pinocchio's ABA, so they must be locked.
+        Joints to lock (remove from the model): a sequence of names, each held at 0 clipped
+        into the joint's limits, or a mapping name → value (``None``: that default; a value
+        outside the limits is refused). ``None`` means the default: the gripper joints of an
+        example-robot-data arm (:data:`DEFAULT_LOCKS`), nothing for other sources.
+        Mimic joints are not supported by Pinocchio's ABA, so they must be locked. A massless
+        moving body is refused with the joints whose locking would fix it.
     allow_negative_armature
         Admit a negative ``drake:rotor_inertia`` (non-physical). Default: only for bundled
         ``*_exact`` arms, which use it to reproduce a printed model exactly.
@@ -185,14 +293,11 @@ def load_robot(
     UnknownNameError
         An unknown robot name (the message lists the closest ones).
     """
-    from thesis_ctl import validate
-
     path, name, default_locks, srdf, posture = resolve_source(source)
     src = str(path) if not isinstance(source, str) or os.sep in str(source) else f"{name} ({path})"
+    bundled = path.resolve().parent == BUNDLED_DIR.resolve()
     if allow_negative_armature is None:
-        allow_negative_armature = path.parent == BUNDLED_DIR and name.endswith(
-            _NONPHYSICAL_OK_SUFFIX
-        )
+        allow_negative_armature = bundled and name.endswith(_NONPHYSICAL_OK_SUFFIX)
     try:
         size = path.stat().st_size
     except OSError as exc:
@@ -206,7 +311,8 @@ def load_robot(
     except OSError as exc:
         raise ModelError(f"cannot read: {exc}", source=src) from None
     root = validate.parse_urdf(data, src)
-    locks = tuple(default_locks if lock_joints is None else lock_joints)
+    lock_values = _lock_map(lock_joints, default_locks)
+    locks = tuple(lock_values)
     summary = validate.validate_urdf(root, src, lock_joints=locks)
     joints = {j.name: j for j in summary.joints}
     for jn in locks:
@@ -230,7 +336,11 @@ def load_robot(
                 element=f"joint {j.name!r}",
             )
 
-    xml, unbounded = _prepare_xml(root)
+    # A locked joint named like a link (so100's "gripper") would become a fixed frame with the
+    # link's name, which buildReducedModel refuses ("Several frames match"): rename it in the copy.
+    link_names = {link.get("name") for link in root.findall("link")}
+    renamed = {jn: f"{jn}__locked" for jn in locks if jn in link_names}
+    xml, unbounded = _prepare_xml(root, renamed)
     try:
         model = pin.buildModelFromXML(xml)
     except Exception as exc:  # Pinocchio raises RuntimeError/ValueError with its own text
@@ -238,12 +348,19 @@ def load_robot(
 
     q_locked: dict[str, float] = {}
     if locks:
-        ids = [model.getJointId(jn) for jn in locks]
+        ids = [model.getJointId(renamed.get(jn, jn)) for jn in locks]
         q_ref = pin.neutral(model)
         for jn, jid in zip(locks, ids, strict=True):
             iq = model.joints[jid].idx_q
             lo, hi = model.lowerPositionLimit[iq], model.upperPositionLimit[iq]
-            q_ref[iq] = q_locked[jn] = min(max(0.0, lo), hi)
+            wanted = lock_values[jn]
+            if wanted is not None and not lo <= wanted <= hi:
+                raise ModelError(
+                    f"lock_joints: {jn}={wanted:g} is outside the joint's limits [{lo:g}, {hi:g}]",
+                    source=src,
+                    element=f"joint {jn!r}",
+                )
+            q_ref[iq] = q_locked[jn] = min(max(0.0, lo), hi) if wanted is None else wanted
         model = pin.buildReducedModel(model, ids, q_ref)
 
     for jn in unbounded:
@@ -262,6 +379,8 @@ def load_robot(
     robot.urdf_xml = etree.tostring(root)
     robot.locked_joints = {jn: float(q_locked[jn]) for jn in locks}
     robot.q_home = _home(robot, srdf, posture)
+    if bundled and name.startswith("thesis_"):
+        robot.thesis_arm = name  # the *_exact variants keep their own id
     return robot
 
 
@@ -287,8 +406,6 @@ def _home(robot: Robot, srdf: Path | None, posture: str | None) -> np.ndarray:
 def _srdf_posture(srdf: Path, posture: str | None) -> dict[str, float]:
     """{joint: value} of an SRDF ``<group_state>`` (the named posture, else the first)."""
     try:
-        from thesis_ctl import validate
-
         root = validate.parse_urdf(srdf.read_bytes(), str(srdf))  # an SRDF root is <robot> too
     except (OSError, ModelError):
         return {}
@@ -330,13 +447,18 @@ def kinematic_tree(robot: Robot):
     )
 
 
-def _prepare_xml(root: etree._Element) -> tuple[str, list[str]]:
-    """A copy of the (validated) tree with continuous joints as revolute; their names."""
+def _prepare_xml(
+    root: etree._Element, renamed: dict[str, str] | None = None
+) -> tuple[str, list[str]]:
+    """A copy of the (validated) tree with continuous joints as revolute and the joints of
+    ``renamed`` (old → new name) renamed; the names of the continuous joints."""
     root = copy.deepcopy(root)
     unbounded = []
     for joint in root.iter("joint"):
         if joint.getparent() is not root:  # <joint> inside <transmission> etc.
             continue
+        if renamed and joint.get("name") in renamed:
+            joint.set("name", renamed[joint.get("name")])
         if joint.get("type") == "continuous":
             joint.set("type", "revolute")
             limit = joint.find("limit")
@@ -433,7 +555,9 @@ def _link_point_masses(
             continue
         origin = inertial.find("origin")
         xyz = (0.0, 0.0, 0.0)
-        if origin is not None and origin.get("xyz"):
-            xyz = tuple(float(x) for x in origin.get("xyz").split())
+        text = origin.get("xyz") if origin is not None else None
+        if text:
+            x, y, z = (float(c) for c in text.split())
+            xyz = (x, y, z)
         out[(name, xyz)] = mass
     return out

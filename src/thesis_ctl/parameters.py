@@ -4,6 +4,11 @@ The dynamics are linear in the parameters: M(q) a + C(q, v) v + g(q) = Y(q, v, a
 columns of Y are zero or linear combinations of others, so only a minimal set β of combinations of
 π is identifiable (and adaptable). :func:`compute_base_parameters` finds it numerically for any arm:
 QR with column pivoting on regressor samples stacked over random states.
+
+Spec strings of :func:`make_parameterization` (``--parameterization``): ``auto``, ``standard``,
+``base``, ``thesis``, ``payload:FRAME[:x,y,z]``, and any of them followed by ``+friction``
+(``base+friction``, ``standard+friction``, ...), which appends one viscous and one Coulomb
+coefficient per joint (:class:`FrictionParameterization`).
 """
 
 from __future__ import annotations
@@ -14,7 +19,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.linalg
 
-from thesis_ctl.errors import ModelError
+from thesis_ctl.errors import ModelError, UnknownNameError
+from thesis_ctl.inertia import (
+    FRICTION_PARAMETER_NAMES,
+    friction_columns,
+    point_mass_parameters,
+    slotine_li_kernel,
+)
+from thesis_ctl.regressors.thesis import hand_regressor_for_robot
 
 if TYPE_CHECKING:
     from thesis_ctl.robot import Robot
@@ -22,6 +34,7 @@ if TYPE_CHECKING:
 __all__ = [
     "BaseParameterization",
     "BaseParameters",
+    "FrictionParameterization",
     "Parameterization",
     "PayloadParameterization",
     "StandardParameterization",
@@ -239,7 +252,7 @@ class StandardParameterization(Parameterization):
         self.names = tuple(robot.parameter_names)
 
     def regress(self, q, v, v_r, a_r):
-        return self.robot._slotine_li(q, v, v_r, a_r), self._zero
+        return slotine_li_kernel(self.robot.model, self.robot.data, q, v, v_r, a_r), self._zero
 
     def theta_star(self, plant: Robot) -> np.ndarray:
         return plant.parameters()
@@ -258,7 +271,8 @@ class BaseParameterization(Parameterization):
         self.names = self.base.names
 
     def regress(self, q, v, v_r, a_r):
-        return self.robot._slotine_li(q, v, v_r, a_r)[:, self.idx], self._zero
+        Y = slotine_li_kernel(self.robot.model, self.robot.data, q, v, v_r, a_r)
+        return Y[:, self.idx], self._zero
 
     def theta_star(self, plant: Robot) -> np.ndarray:
         return self.base.K @ plant.parameters()
@@ -296,8 +310,6 @@ class PayloadParameterization(Parameterization):
     kind = "payload"
 
     def __init__(self, robot: Robot, frame: str, offset=(0.0, 0.0, 0.0)):
-        from thesis_ctl.robot import point_mass_parameters
-
         super().__init__(robot)
         self.frame = frame
         self.offset = tuple(float(x) for x in offset)
@@ -312,20 +324,63 @@ class PayloadParameterization(Parameterization):
         self.names = (f"payload mass at {frame}",)
 
     def regress(self, q, v, v_r, a_r):
-        Y = self.robot._slotine_li(q, v, v_r, a_r)
+        Y = slotine_li_kernel(self.robot.model, self.robot.data, q, v, v_r, a_r)
         return (Y[:, self.cols] @ self.u)[:, None], Y @ self.pi_known
 
     def theta_star(self, plant: Robot) -> np.ndarray:
         return np.array([plant.payload_mass(self.frame, self.offset)])
 
 
+class FrictionParameterization(Parameterization):
+    """θ = [θ_rigid, b, f_c]: a rigid-body parameterization plus joint friction (2n entries).
+
+    ``regress`` returns ``[Y_rigid, diag(v_r), diag(sgn v_r)]``, so
+    ``Y θ + known = M a_r + C(q, v) v_r + g + B v_r + F_c sgn(v_r)`` (plant convention
+    M q̈ + C q̇ + g + B q̇ + F_c sgn(q̇) = τ; the friction columns are taken at v_r, which keeps
+    the passivity argument of the adaptive laws: :func:`thesis_ctl.inertia.friction_columns`).
+    The model matrices (:meth:`gravity`, :meth:`mass_times`, :meth:`coriolis_matrix`) are the
+    rigid part's: friction is not part of M̂, Ĉ or ĝ.
+
+    Parameters
+    ----------
+    rigid
+        The parameterization of M, C, g (``standard``, ``base``, ``thesis``, ``payload``).
+    """
+
+    def __init__(self, rigid: Parameterization):
+        super().__init__(rigid.robot)
+        self.rigid = rigid
+        self.kind = f"{rigid.kind}+friction"
+        self.p = rigid.p + 2 * self.n
+        joints = rigid.robot.joint_names
+        self.names = tuple(rigid.names) + tuple(
+            f"{j}.{p}" for p in FRICTION_PARAMETER_NAMES for j in joints
+        )
+
+    def regress(self, q, v, v_r, a_r):
+        Y, known = self.rigid.regress(q, v, v_r, a_r)
+        return np.hstack([Y, friction_columns(v_r)]), known
+
+    def theta_star(self, plant: Robot) -> np.ndarray:
+        return np.concatenate([self.rigid.theta_star(plant), plant.damping, plant.friction])
+
+    def describe(self) -> str:
+        return f"{self.rigid.describe()} + friction (2 per joint), p = {self.p}"
+
+    def gravity(self, q, theta) -> np.ndarray:
+        return self.rigid.gravity(q, np.asarray(theta)[: self.rigid.p])
+
+    def mass_times(self, q, y, theta, g_hat=None) -> np.ndarray:
+        return self.rigid.mass_times(q, y, np.asarray(theta)[: self.rigid.p], g_hat)
+
+    def coriolis_matrix(self, q, w, theta, g_hat=None) -> np.ndarray:
+        return self.rigid.coriolis_matrix(q, w, np.asarray(theta)[: self.rigid.p], g_hat)
+
+
 def hand_regressor_for(robot: Robot):
-    """The thesis's hand-written regressor for a bundled thesis arm, or None."""
-    try:
-        from thesis_ctl.regressors.thesis import hand_regressor_for_robot
-    except ImportError:
-        return None
-    return hand_regressor_for_robot(robot.name)
+    """The thesis's hand-written regressor for a bundled thesis arm (by :attr:`Robot.thesis_arm`,
+    never the name), or None."""
+    return None if robot.thesis_arm is None else hand_regressor_for_robot(robot.thesis_arm)
 
 
 def make_parameterization(robot: Robot, spec: str = "auto") -> Parameterization:
@@ -333,10 +388,12 @@ def make_parameterization(robot: Robot, spec: str = "auto") -> Parameterization:
 
     ``"auto"`` — the thesis's hand regressor on a thesis arm, else ``"base"``;
     ``"standard"``, ``"base"``, ``"thesis"``; ``"payload:FRAME"`` or
-    ``"payload:FRAME:x,y,z"`` (a point payload at FRAME ⊕ offset).
+    ``"payload:FRAME:x,y,z"`` (a point payload at FRAME ⊕ offset). Any of them followed by
+    ``"+friction"`` (``"base+friction"``, ``"standard+friction"``, ``"payload:tool0+friction"``)
+    adds a viscous and a Coulomb coefficient per joint (:class:`FrictionParameterization`).
     """
-    from thesis_ctl.errors import UnknownNameError
-
+    if spec.endswith("+friction"):
+        return FrictionParameterization(make_parameterization(robot, spec[: -len("+friction")]))
     kind, _, rest = spec.partition(":")
     if kind == "auto":
         hand = hand_regressor_for(robot)
@@ -362,5 +419,15 @@ def make_parameterization(robot: Robot, spec: str = "auto") -> Parameterization:
         offset = tuple(float(x) for x in off.split(",")) if off else (0.0, 0.0, 0.0)
         return PayloadParameterization(robot, frame, offset)
     raise UnknownNameError(
-        "parameterization", spec, ["auto", "standard", "base", "thesis", "payload:FRAME"]
+        "parameterization",
+        spec,
+        [
+            "auto",
+            "standard",
+            "base",
+            "thesis",
+            "payload:FRAME",
+            "base+friction",
+            "standard+friction",
+        ],
     )

@@ -19,53 +19,22 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from thesis_ctl.errors import ModelError
-
-if TYPE_CHECKING:
-    from thesis_ctl.parameters import BaseParameters
+from thesis_ctl.inertia import (
+    DYNAMIC_PARAMETER_NAMES,
+    friction_columns,
+    parameter_names,
+    point_mass_parameters,
+    slotine_li_kernel,
+)
+from thesis_ctl.parameters import BaseParameters, compute_base_parameters
 
 __all__ = ["DYNAMIC_PARAMETER_NAMES", "PointMass", "Robot", "point_mass_parameters"]
-
-#: Pinocchio's order of the 10 inertial parameters of one body (``Inertia.toDynamicParameters``):
-#: mass, first moments m·c, and the inertia tensor about the *joint frame origin*.
-DYNAMIC_PARAMETER_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
-
-
-def point_mass_parameters(mass: float, p: np.ndarray) -> np.ndarray:
-    """The 10 dynamic parameters of a point mass ``mass`` at point ``p`` of a joint frame.
-
-    Parameters
-    ----------
-    mass
-        Mass in kg.
-    p
-        Position of the point in the joint frame, shape (3,).
-
-    Returns
-    -------
-    numpy.ndarray
-        ``[m, m px, m py, m pz, m(py²+pz²), −m px py, m(px²+pz²), −m px pz, −m py pz, m(px²+py²)]``.
-    """
-    px, py, pz = (float(x) for x in p)
-    return mass * np.array(
-        [
-            1.0,
-            px,
-            py,
-            pz,
-            py * py + pz * pz,
-            -px * py,
-            px * px + pz * pz,
-            -px * pz,
-            -py * pz,
-            px * px + py * py,
-        ]
-    )
 
 
 @dataclass(frozen=True)
@@ -133,6 +102,15 @@ class Robot:
         Position limits (``±inf`` for unbounded joints).
     velocity_limit, effort_limit : numpy.ndarray
         ``inf`` where the URDF gives none (or zero).
+    thesis_arm : str or None
+        The bundled thesis arm this is (``"thesis_3dof"``, ``"thesis_2dof_payload"``,
+        ``"thesis_2dof_vertical"`` or an ``*_exact`` variant), set by the loader; ``None`` for
+        every other arm. Printed gains, the hand-written regressors and the default references
+        are looked up by it, never by :attr:`name`.
+
+    Every derived robot (:meth:`copy`, :meth:`with_parameters`, :meth:`with_payload`) is built
+    by one private path that copies every attribute of this one and changes only what the
+    derivation changes (the model's inertias, the payload list).
     """
 
     def __init__(
@@ -162,8 +140,6 @@ class Robot:
         self.name = name
         self.source = source
         self.n = self.nq = self.nv = int(model.nv)
-        self._zero_n = np.zeros(self.n)  # read-only use: a zero input of the hot-loop kernels
-        self._zero_n.flags.writeable = False
         self.joint_names = [model.names[j] for j in range(1, model.njoints)]
         self.lower = np.array(model.lowerPositionLimit, dtype=float)
         self.upper = np.array(model.upperPositionLimit, dtype=float)
@@ -181,6 +157,8 @@ class Robot:
         self.urdf_xml: bytes | None = None
         #: Joints locked at load time, name → locked value.
         self.locked_joints: dict[str, float] = {}
+        #: The bundled thesis arm this robot is (set by the loader), else None.
+        self.thesis_arm: str | None = None
         #: A home posture strictly inside the limits (the loader sets it from the SRDF where
         #: example-robot-data has one): generic references oscillate around it.
         lo = np.where(np.isfinite(self.lower), self.lower, -np.pi)
@@ -196,19 +174,23 @@ class Robot:
         return cls(model.copy(), name=name, source=source)
 
     def copy(self) -> Robot:
-        """An independent copy (own model and data)."""
-        r = Robot(
-            self.model.copy(),
-            name=self.name,
-            source=self.source,
-            point_masses=self.point_masses,
-            link_point_masses=self._link_point_masses,
-        )
-        r._base_parameters = self._base_parameters
-        r.physical = self.physical
-        r.urdf_xml = self.urdf_xml
-        r.locked_joints = dict(self.locked_joints)
-        r.q_home = self.q_home.copy()
+        """An independent copy (own model and data, every attribute kept)."""
+        return self._derive(self.model.copy())
+
+    def _derive(self, model: pin.Model, **changes: Any) -> Robot:
+        """The one way to derive a robot: a new Robot on ``model`` (a copy this robot does not
+        share) carrying a copy of *every* attribute of this one (found from ``vars(self)``, so an
+        attribute added later cannot be forgotten), except its own fresh ``model`` and ``data``;
+        ``changes`` (attribute → value) then override what the derivation changes."""
+        r = Robot(model, name=self.name, source=self.source)
+        for key, value in vars(self).items():
+            if key in ("model", "data") or key in changes:
+                continue
+            setattr(r, key, _copied(value))
+        for key, value in changes.items():
+            if key not in vars(r):
+                raise AttributeError(f"Robot has no attribute {key!r} to change")
+            setattr(r, key, value)
         return r
 
     def __repr__(self) -> str:
@@ -272,30 +254,48 @@ class Robot:
         q = _check_vec(q, self.n, "q")
         return float(pin.computePotentialEnergy(self.model, self.data, q))
 
+    # ------------------------------------------------------------------ friction
+    @property
+    def damping(self) -> np.ndarray:
+        """Viscous friction b per joint (N·m·s/rad), URDF ``<dynamics damping>``, 0 where absent."""
+        return np.array(self.model.damping, dtype=float)
+
+    @property
+    def friction(self) -> np.ndarray:
+        """Coulomb friction f_c per joint (N·m), URDF ``<dynamics friction>``, 0 where absent."""
+        return np.array(self.model.friction, dtype=float)
+
     # ------------------------------------------------------------------ parameters
     @property
     def n_parameters(self) -> int:
-        """len(π) = 10 per body + one armature per joint."""
+        """len(π) = 10 per body + one armature per joint (without the friction parameters)."""
         return 10 * self.n + self.n
 
     @property
     def parameter_names(self) -> list[str]:
         """Names of π's entries: ``"<joint>.<m|mcx|...|Izz>"`` then ``"<joint>.armature"``."""
-        names = [f"{j}.{p}" for j in self.joint_names for p in DYNAMIC_PARAMETER_NAMES]
-        return names + [f"{j}.armature" for j in self.joint_names]
+        return parameter_names(self.joint_names)
 
-    def parameters(self) -> np.ndarray:
+    def parameters(self, *, friction: bool = False) -> np.ndarray:
         """π: the 10 inertial parameters of each body (Pinocchio's joint order), then armature.
 
-        With :meth:`regressor` ``Y``, ``Y(q, v, a) @ parameters() == rnea(q, v, a)``.
+        With :meth:`regressor` ``Y``, ``Y(q, v, a) @ parameters() == rnea(q, v, a)``. With
+        ``friction``, π is followed by :attr:`damping` and :attr:`friction` (2n entries,
+        :func:`thesis_ctl.inertia.parameter_names` ``(..., friction=True)``), matching the
+        friction columns of :meth:`regressor` and :meth:`slotine_li_regressor`.
         """
         inertial = [self.model.inertias[j].toDynamicParameters() for j in range(1, self.n + 1)]
-        return np.concatenate([*inertial, np.asarray(self.model.armature, dtype=float)])
+        parts = [*inertial, np.asarray(self.model.armature, dtype=float)]
+        if friction:
+            parts += [self.damping, self.friction]
+        return np.concatenate(parts)
 
     def with_parameters(self, pi: np.ndarray, *, name: str | None = None) -> Robot:
         """A new Robot with parameters π: e.g. the controller's estimated or nominal model.
 
-        The new robot has its own model and data (it never aliases this one's). A body with
+        The new robot has its own model and data (it never aliases this one's) and keeps every
+        other attribute (name — unless ``name`` is given —, :attr:`thesis_arm`, ``q_home``,
+        locked joints, URDF text, payload bookkeeping); it is not marked ``physical``. A body with
         zero mass must also have zero first moments (Pinocchio stores the centre of mass, not
         m·c); other non-physical values (e.g. an indefinite inertia) are accepted, because an
         estimated model need not be physical: do not simulate such a robot as a plant.
@@ -329,25 +329,27 @@ class Robot:
             else:
                 model.inertias[j] = pin.Inertia.FromDynamicParameters(p)
         model.armature = pi[10 * self.n :].copy()
-        r = Robot(
-            model,
-            name=name or f"{self.name}(π)",
-            source=self.source,
-            point_masses=self.point_masses,
-            link_point_masses=self._link_point_masses,
-        )
-        r._base_parameters = self._base_parameters
-        return r
+        changes: dict[str, Any] = {"physical": False}
+        if name is not None:
+            changes["name"] = name
+        return self._derive(model, **changes)
 
     # ------------------------------------------------------------------ regressors
-    def regressor(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+    def regressor(
+        self, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, friction: bool = False
+    ) -> np.ndarray:
         """Y(q, v, a) with ``Y @ parameters() == M(q) a + C(q, v) v + g(q)``, armature included.
+
+        With ``friction``, 2n columns ``[diag(v), diag(sgn v)]`` follow, and
+        ``Y @ parameters(friction=True) == M a + C v + g + B v + F_c sgn(v)`` (the plant
+        convention of :func:`thesis_ctl.inertia.friction_columns`).
 
         Returns
         -------
         numpy.ndarray
-            Shape (n, 11 n): Pinocchio's joint-torque regressor (10 columns per body) followed
-            by the n armature columns ``diag(a)`` that Pinocchio's regressor leaves out.
+            Shape (n, 11 n) (or (n, 13 n) with friction): Pinocchio's joint-torque regressor
+            (10 columns per body) followed by the n armature columns ``diag(a)`` that
+            Pinocchio's regressor leaves out.
         """
         q = _check_vec(q, self.n, "q")
         v = _check_vec(v, self.n, "v")
@@ -355,12 +357,22 @@ class Robot:
         Y = np.empty((self.n, self.n_parameters))
         Y[:, : 10 * self.n] = pin.computeJointTorqueRegressor(self.model, self.data, q, v, a)
         Y[:, 10 * self.n :] = np.diag(a)
-        return Y
+        return np.hstack([Y, friction_columns(v)]) if friction else Y
 
     def slotine_li_regressor(
-        self, q: np.ndarray, v: np.ndarray, v_r: np.ndarray, a_r: np.ndarray
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        v_r: np.ndarray,
+        a_r: np.ndarray,
+        *,
+        friction: bool = False,
     ) -> np.ndarray:
         """Y(q, v, v_r, a_r) with ``Y @ π == M(q) a_r + C(q, v) v_r + g(q)`` exactly.
+
+        With ``friction``, 2n columns ``[diag(v_r), diag(sgn v_r)]`` follow (taken at v_r, not
+        at v: :func:`thesis_ctl.inertia.friction_columns` shows this keeps the adaptive laws'
+        passivity argument), so ``Y @ parameters(friction=True)`` adds ``B v_r + F_c sgn(v_r)``.
 
         Pinocchio has no such regressor, and calling the torque regressor with (q, v_r, a_r)
         gives C(q, v_r) v_r, not C(q, v) v_r. Because Pinocchio's C(q, v) w is the symmetric
@@ -376,21 +388,8 @@ class Robot:
         v = _check_vec(v, self.n, "v")
         v_r = _check_vec(v_r, self.n, "v_r")
         a_r = _check_vec(a_r, self.n, "a_r")
-        return self._slotine_li(q, v, v_r, a_r)
-
-    def _slotine_li(self, q, v, v_r, a_r) -> np.ndarray:
-        # Unchecked kernel for hot loops: inputs are float arrays of shape (n,). The same
-        # operations as 2·Y1 − Y2 written into a fresh zeroed array, armature on its diagonal.
-        n = self.n
-        nb = 10 * n
-        Y = np.zeros((n, 11 * n))
-        Yb = Y[:, :nb]
-        model, data = self.model, self.data
-        Y1 = pin.computeJointTorqueRegressor(model, data, q, (v + v_r) * _INV_SQRT8, 0.5 * a_r)
-        np.multiply(Y1, 2.0, out=Yb)
-        Yb -= pin.computeJointTorqueRegressor(model, data, q, 0.5 * (v - v_r), self._zero_n)
-        Y.reshape(-1)[nb :: 11 * n + 1] = a_r  # Y[i, nb + i] = a_r[i]
-        return Y
+        Y = slotine_li_kernel(self.model, self.data, q, v, v_r, a_r)
+        return np.hstack([Y, friction_columns(v_r)]) if friction else Y
 
     @property
     def _zero(self) -> np.ndarray:
@@ -402,8 +401,6 @@ class Robot:
 
         See :func:`thesis_ctl.parameters.compute_base_parameters`.
         """
-        from thesis_ctl.parameters import compute_base_parameters
-
         cached = self._base_parameters
         if cached is None or (n_samples, seed, rtol) != cached.settings:
             cached = compute_base_parameters(self, n_samples=n_samples, seed=seed, rtol=rtol)
@@ -480,21 +477,12 @@ class Robot:
         new_params = model.inertias[joint].toDynamicParameters() + delta
         model.inertias[joint] = pin.Inertia.FromDynamicParameters(new_params)
         kept = [pm for pm in self.point_masses if (pm.frame, pm.offset) != key]
-        pm = PointMass(frame, key[1], float(mass), joint, tuple(float(x) for x in p))
-        r = Robot(
-            model,
-            name=self.name,
-            source=self.source,
-            point_masses=(*kept, pm),
-            link_point_masses=self._link_point_masses,
-        )
-        r.physical = self.physical
-        r._base_parameters = self._base_parameters
-        return r
+        pm = PointMass(frame, key[1], float(mass), joint, (float(p[0]), float(p[1]), float(p[2])))
+        return self._derive(model, point_masses=(*kept, pm))
 
     # ------------------------------------------------------------------ description
     def describe(self) -> str:
-        """A few lines: joints, limits, total mass, armature."""
+        """A few lines: joints, limits, total mass, armature, locked joints."""
         mass = sum(self.model.inertias[j].mass for j in range(1, self.n + 1))
         lines = [f"{self.name}: {self.n} joints, total moving mass {mass:.4g} kg ({self.source})"]
         for i, jn in enumerate(self.joint_names):
@@ -502,14 +490,25 @@ class Robot:
                 f"  {jn:<24} [{self.lower[i]: .4g}, {self.upper[i]: .4g}] rad|m, "
                 f"armature {self.model.armature[i]:.4g}"
             )
+        if self.locked_joints:
+            held = ", ".join(f"{jn}={x:.4g}" for jn, x in self.locked_joints.items())
+            lines.append(f"  locked joints: {held}")
         return "\n".join(lines)
 
 
-_INV_SQRT8 = 1.0 / np.sqrt(8.0)
+def _copied(value: Any) -> Any:
+    """A copy of an attribute value that the derived robot may change without touching ours."""
+    if isinstance(value, np.ndarray):
+        out = value.copy()
+        out.flags.writeable = value.flags.writeable
+        return out
+    if isinstance(value, dict | list | set):
+        return type(value)(value)
+    return value  # immutable (str, bytes, numbers, tuples, frozen dataclasses) or None
 
 
 def _offset_key(offset: Sequence[float]) -> tuple[float, float, float]:
-    o = tuple(float(x) for x in offset)
+    o = [float(x) for x in offset]
     if len(o) != 3:
         raise ModelError(f"payload offset must have 3 components, got {offset!r}")
-    return o  # type: ignore[return-value]
+    return (o[0], o[1], o[2])

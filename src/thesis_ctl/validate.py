@@ -577,6 +577,7 @@ def _joint_limits(
         raise at.error(f"velocity = {velocity:g} is negative; the velocity limit must be >= 0")
     if joint_type not in _LIMITED_TYPES:
         return None, None, effort, velocity
+    assert lower is not None and upper is not None  # both have a default
     if lower > upper:
         raise at.error(f"lower = {lower:g} > upper = {upper:g}")
     return lower, upper, effort, velocity

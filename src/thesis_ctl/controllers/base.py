@@ -163,7 +163,7 @@ class Controller(ABC):
         :mod:`thesis_ctl.controllers.defaults`), else :meth:`generic_gains`."""
         from thesis_ctl.controllers.defaults import thesis_gains
 
-        printed = thesis_gains(cls.gains_id or cls.id, robot.name)
+        printed = thesis_gains(cls.gains_id or cls.id, robot.thesis_arm) if robot.thesis_arm else {}
         return printed if printed else cls.generic_gains(robot)
 
     @classmethod

@@ -152,7 +152,7 @@ def crosscheck(
             Ysl = robot.slotine_li_regressor(q, v, v_r, a)
             tau_sl = Ysl @ pi
             err = np.abs(np.asarray(hand.Y_slotine_li(q, v, v_r, a)) @ theta - tau_sl).max()
-            num_sl = max(num_sl, float(err / (1 + np.abs(tau_sl).max())))
+            num_sl = max(num_sl or 0.0, float(err / (1 + np.abs(tau_sl).max())))
     Yh_all, Yp_all = np.vstack(Yh_rows), np.vstack(Yp_rows)
     structural, col = _structural(Yh_all, Yp_all)
     names = robot.parameter_names

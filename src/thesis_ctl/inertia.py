@@ -1,0 +1,140 @@
+"""Inertial parameters and the regressor kernels: a leaf module (numpy and Pinocchio only).
+
+Both :mod:`thesis_ctl.robot` and :mod:`thesis_ctl.parameters` build on what is here, so neither
+needs the other's private parts:
+
+* :data:`DYNAMIC_PARAMETER_NAMES` and :func:`parameter_names`: the order of π (10 per body, then
+  one armature per joint, then, with friction, one viscous and one Coulomb coefficient per joint);
+* :func:`point_mass_parameters`: the 10 parameters of a point mass (a payload);
+* :func:`slotine_li_kernel`: the exact Slotine–Li regressor Y(q, v, v_r, a_r) from two calls of
+  Pinocchio's joint-torque regressor;
+* :func:`friction_columns`: the 2n friction columns of the plant convention
+  M q̈ + C q̇ + g + B q̇ + F_c sgn(q̇) = τ (``docs/validation.md`` lists the rules; the columns'
+  argument is discussed in :func:`friction_columns`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+__all__ = [
+    "DYNAMIC_PARAMETER_NAMES",
+    "FRICTION_PARAMETER_NAMES",
+    "friction_columns",
+    "parameter_names",
+    "point_mass_parameters",
+    "slotine_li_kernel",
+]
+
+#: Pinocchio's order of the 10 inertial parameters of one body (``Inertia.toDynamicParameters``):
+#: mass, first moments m·c, and the inertia tensor about the *joint frame origin*.
+DYNAMIC_PARAMETER_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+
+#: Names of the two friction parameters of a joint: viscous b (N·m·s/rad) and Coulomb f_c (N·m),
+#: as URDF ``<dynamics damping friction>`` (Pinocchio's ``model.damping``, ``model.friction``).
+FRICTION_PARAMETER_NAMES = ("damping", "friction")
+
+_INV_SQRT8 = 1.0 / np.sqrt(8.0)
+
+
+def parameter_names(joint_names: Sequence[str], *, friction: bool = False) -> list[str]:
+    """Names of π's entries for joints ``joint_names``.
+
+    ``"<joint>.<m|mcx|...|Izz>"`` for every body, then ``"<joint>.armature"``; with ``friction``
+    then ``"<joint>.damping"`` for every joint and ``"<joint>.friction"`` for every joint (the
+    column order of :func:`friction_columns`).
+    """
+    names = [f"{j}.{p}" for j in joint_names for p in DYNAMIC_PARAMETER_NAMES]
+    names += [f"{j}.armature" for j in joint_names]
+    if friction:
+        names += [f"{j}.{p}" for p in FRICTION_PARAMETER_NAMES for j in joint_names]
+    return names
+
+
+def point_mass_parameters(mass: float, p: np.ndarray) -> np.ndarray:
+    """The 10 dynamic parameters of a point mass ``mass`` at point ``p`` of a joint frame.
+
+    Parameters
+    ----------
+    mass
+        Mass in kg.
+    p
+        Position of the point in the joint frame, shape (3,).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``[m, m px, m py, m pz, m(py²+pz²), −m px py, m(px²+pz²), −m px pz, −m py pz, m(px²+py²)]``.
+    """
+    px, py, pz = (float(x) for x in p)
+    return mass * np.array(
+        [
+            1.0,
+            px,
+            py,
+            pz,
+            py * py + pz * pz,
+            -px * py,
+            px * px + pz * pz,
+            -px * pz,
+            -py * pz,
+            px * px + py * py,
+        ]
+    )
+
+
+def slotine_li_kernel(
+    model: pin.Model,
+    data: pin.Data,
+    q: np.ndarray,
+    v: np.ndarray,
+    v_r: np.ndarray,
+    a_r: np.ndarray,
+) -> np.ndarray:
+    """Y(q, v, v_r, a_r), shape (n, 11 n), with ``Y @ π == M(q) a_r + C(q, v) v_r + g(q)``.
+
+    Unchecked kernel for hot loops: ``q, v, v_r, a_r`` are float arrays of shape (n,) of a model
+    with nq = nv = n one-dof joints. Pinocchio's C(q, v) w is the symmetric bilinear
+    (Christoffel) form B(v, w) and its torque regressor gives Y(q, u, b) π = M b + B(u, u) + g,
+    so polarisation gives, with two regressor calls,
+
+        Y_SL = 2 · Y(q, (v + v_r)/√8, a_r/2) − Y(q, (v − v_r)/2, 0)
+
+    since 2·[M a_r/2 + B(v+v_r, v+v_r)/8 + g] − [B(v−v_r, v−v_r)/4 + g] = M a_r + B(v, v_r) + g.
+    The armature columns are ``diag(a_r)``.
+    """
+    n = model.nv
+    nb = 10 * n
+    Y = np.zeros((n, 11 * n))
+    Yb = Y[:, :nb]
+    Y1 = pin.computeJointTorqueRegressor(model, data, q, (v + v_r) * _INV_SQRT8, 0.5 * a_r)
+    np.multiply(Y1, 2.0, out=Yb)
+    Yb -= pin.computeJointTorqueRegressor(model, data, q, 0.5 * (v - v_r), np.zeros(n))
+    Y.reshape(-1)[nb :: 11 * n + 1] = a_r  # Y[i, nb + i] = a_r[i]
+    return Y
+
+
+def friction_columns(w: np.ndarray) -> np.ndarray:
+    """The 2n friction columns ``[diag(w), diag(sgn w)]`` at joint velocity ``w``, shape (n, 2n).
+
+    With the friction parameters ``[b, f_c]`` (per joint, :data:`FRICTION_PARAMETER_NAMES`) they
+    give ``B w + F_c sgn(w)``: the plant's friction torque at w = q̇ (the plant convention is
+    M q̈ + C q̇ + g + B q̇ + F_c sgn(q̇) = τ, eq. (1.4b) of the thesis with F(q̇) = B q̇ + F_c sgn q̇).
+
+    In the Slotine–Li regressor the columns are taken at w = v_r, not at the measured q̇ of
+    (1.4b). The passivity argument of the adaptive laws is kept: with s = q̇ − v_r and
+    V = ½ sᵀ M s + ½ θ̃ᵀ Γ⁻¹ θ̃, the plant's friction differs from the modelled one by
+    B s + F_c (sgn q̇ − sgn v_r), and sᵀ B s ≥ 0, sᵢ (sgn q̇ᵢ − sgn v_r,ᵢ) ≥ 0 (sgn is
+    non-decreasing and q̇ᵢ − v_r,ᵢ = sᵢ), so both enter V̇ as extra dissipation
+    −sᵀ B s − sᵀ F_c (sgn q̇ − sgn v_r) ≤ 0 and V̇ ≤ −sᵀ K s still holds. Taking v_r keeps the
+    regressor a function of the reference (v_r carries no measured-velocity noise, and the
+    Coulomb column does not chatter with s); at v_r = q̇ it equals the plant's friction exactly.
+    """
+    n = w.shape[0]
+    F = np.zeros((n, 2 * n))
+    F.reshape(-1)[:: 2 * n + 1] = w  # F[i, i] = w[i]
+    F.reshape(-1)[n :: 2 * n + 1] = np.sign(w)  # F[i, n + i] = sgn(w[i])
+    return F
