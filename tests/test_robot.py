@@ -451,3 +451,111 @@ def test_no_import_cycle_through_the_robot_modules():
     assert graph["thesis_ctl.inertia"] <= {"thesis_ctl.errors"}
     assert "robot._slotine_li" not in modules["thesis_ctl.parameters"].read_text()
     assert not hasattr(Robot, "_slotine_li")
+
+
+# ------------------------------------------------------------------ friction columns
+def _damped(r: Robot, rng) -> Robot:
+    model = r.model.copy()
+    model.damping = rng.uniform(0.1, 2.0, r.n)
+    model.friction = rng.uniform(0.05, 1.0, r.n)
+    return Robot.from_model(model, name=r.name)
+
+
+def _friction_torque(r: Robot, v):
+    """τ_f of the plant convention (interfaces #2), written out: B v + F_c sgn(v)."""
+    return np.array(
+        [r.model.damping[i] * v[i] + r.model.friction[i] * np.sign(v[i]) for i in range(r.n)]
+    )
+
+
+def test_urdf_dynamics_gives_damping_and_friction(tmp_path):
+    from thesis_ctl import load_robot
+
+    text = ARM_2.replace("<limit", '<dynamics damping="0.7" friction="0.3"/><limit', 1)
+    p = tmp_path / "d.urdf"
+    p.write_text(text)
+    r = load_robot(p)
+    np.testing.assert_array_equal(r.damping, [0.7, 0.0])
+    np.testing.assert_array_equal(r.friction, [0.3, 0.0])
+    for d in (r.copy(), r.with_parameters(r.parameters()), r.with_payload(1.0, "l2")):
+        np.testing.assert_array_equal(d.damping, r.damping)
+        np.testing.assert_array_equal(d.friction, r.friction)
+
+
+ARM_2 = """<?xml version="1.0"?>
+<robot name="arm">
+  <link name="base"/>
+  <link name="l1"><inertial><origin xyz="0.2 0 0"/><mass value="2"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.05" iyz="0" izz="0.05"/></inertial></link>
+  <link name="l2"><inertial><origin xyz="0.1 0 0"/><mass value="1"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>
+    <limit lower="-2" upper="2" effort="10" velocity="3"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0.4 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-2" upper="2" effort="10" velocity="3"/></joint>
+</robot>
+"""
+
+
+def test_regressor_with_friction_reproduces_the_plant_torque(real_arm, rng):
+    """Y(q, v, a) π_f = rnea(q, v, a) + B v + F_c sgn v, against Pinocchio's rnea and the
+    friction formula written out; the Slotine–Li form equals it at v_r = v, a_r = a."""
+    r = _damped(real_arm, rng)
+    pi_f = r.parameters(friction=True)
+    assert pi_f.shape == (13 * r.n,)
+    for q, v, a, _ in _states(r, rng, 10):
+        v[0] = 0.0  # sgn(0) = 0: a joint at rest has no Coulomb term in the columns
+        tau = pin.rnea(r.model, r.model.createData(), q, v, a) + _friction_torque(r, v)
+        np.testing.assert_allclose(
+            r.regressor(q, v, a, friction=True) @ pi_f, tau, rtol=1e-10, atol=1e-9
+        )
+        np.testing.assert_allclose(
+            r.slotine_li_regressor(q, v, v, a, friction=True) @ pi_f, tau, rtol=1e-10, atol=1e-9
+        )
+
+
+def test_slotine_li_friction_columns_are_taken_at_v_r(panda, rng):
+    """Y_SL π_f = M a_r + C(q, v) v_r + g + B v_r + F_c sgn(v_r) (independent M, C, g)."""
+    r = _damped(panda, rng)
+    pi_f = r.parameters(friction=True)
+    for q, v, a_r, v_r in _states(r, rng, 8):
+        want = r.M(q) @ a_r + r.C(q, v) @ v_r + r.g(q) + _friction_torque(r, v_r)
+        got = r.slotine_li_regressor(q, v, v_r, a_r, friction=True) @ pi_f
+        np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-9)
+
+
+def test_friction_keeps_the_passivity_inequality(rng):
+    """The plant's friction minus the modelled one at v_r is dissipative along s = v − v_r:
+    sᵀ[B s + F_c (sgn v − sgn v_r)] ≥ 0 (the argument of inertia.friction_columns)."""
+    from thesis_ctl.inertia import friction_columns
+
+    n = 4
+    theta_f = np.concatenate([rng.uniform(0, 2, n), rng.uniform(0, 2, n)])
+    for _ in range(2000):
+        v, v_r = rng.standard_normal(n), rng.standard_normal(n)
+        v[rng.random(n) < 0.2] = 0.0
+        s = v - v_r
+        gap = (friction_columns(v) - friction_columns(v_r)) @ theta_f
+        assert s @ gap >= -1e-12
+
+
+@pytest.mark.parametrize("spec", ["base+friction", "standard+friction", "auto+friction"])
+def test_friction_parameterization(spec, panda, rng):
+    from thesis_ctl.parameters import make_parameterization
+
+    r = _damped(panda, rng)
+    par = make_parameterization(r, spec)
+    rigid = make_parameterization(r, spec.removesuffix("+friction"))
+    assert par.kind == f"{rigid.kind}+friction" and par.p == rigid.p + 2 * r.n
+    assert par.names[-1] == f"{r.joint_names[-1]}.friction" and len(par.names) == par.p
+    theta = par.theta_star(r)
+    np.testing.assert_array_equal(theta[rigid.p :], np.concatenate([r.damping, r.friction]))
+    for q, v, a_r, v_r in _states(r, rng, 5):
+        Y, known = par.regress(q, v, v_r, a_r)
+        want = r.M(q) @ a_r + r.C(q, v) @ v_r + r.g(q) + _friction_torque(r, v_r)
+        np.testing.assert_allclose(Y @ theta + known, want, rtol=1e-9, atol=1e-8)
+        # the model matrices are the rigid part's: friction is not in M̂, Ĉ, ĝ
+        np.testing.assert_allclose(par.gravity(q, theta), r.g(q), atol=1e-9)
+        np.testing.assert_allclose(par.mass_times(q, a_r, theta), r.M(q) @ a_r, atol=1e-9)
+        np.testing.assert_allclose(par.coriolis_matrix(q, v, theta), r.C(q, v), atol=1e-9)
