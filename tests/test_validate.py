@@ -877,3 +877,132 @@ def test_load_robot_refuses_the_10000_link_chain_before_pinocchio(monkeypatch, t
     path.write_text(chain(10_000))
     with pytest.raises(ModelError, match=f"more than the limit of {MAX_LINKS}"):
         load_robot(os.fspath(path))
+
+
+# --------------------------------------------------------------------------------------------------
+# Strict elements (misspellings refused, extensions warned or accepted)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "typo", "meant", "element"),
+    [
+        ("<inertial>\n      <origin xyz=\"0 0 0.15\"", "<inertail>\n      <origin xyz=\"0 0 0.15\"",
+         "inertail", "inertial", "link 'link1'"),
+        ('<origin xyz="0 0 0.3" rpy="1.5707963 0 0"/>',
+         '<orgin xyz="0 0 0.3" rpy="1.5707963 0 0"/>', "orgin", "origin", "joint 'joint2'"),
+        ('<mass value="1.5"/>', '<mas value="1.5"/>', "mas", "mass", "link 'link1' <inertial>"),
+        ('<geometry><box size="0.05 0.05 0.3"/></geometry>',
+         '<geometry><box size="0.05 0.05 0.3"/></geometry><Geometry/>', "Geometry", "geometry",
+         "link 'link1' <collision>"),
+        ("<link name=\"link2\">", "<link name=\"link2\"><visuals/>", "visuals", "visual",
+         "link 'link2'"),
+        ('<axis xyz="0 0 1"/>\n    <limit lower="-2.0"',
+         '<axes xyz="0 0 1"/>\n    <limit lower="-2.0"', "axes", "axis", "joint 'joint2'"),
+    ],
+)  # fmt: skip
+def test_misspelled_element_is_refused_with_the_line_and_the_suggestion(
+    old, new, typo, meant, element
+):
+    text = edit(old, new)
+    if typo == "inertail":
+        text = text.replace("</inertial>\n    <collision>", "</inertail>\n    <collision>", 1)
+    error = refused(text, f"unknown element <{typo}> .*did you mean <{meant}>", element=element)
+    import re
+
+    tag = re.compile(f"<{typo}[ />]")
+    line = next(i for i, row in enumerate(text.splitlines(), 1) if tag.search(row))
+    assert f"(line {line})" in str(error)
+
+
+def test_unknown_extension_elements_warn_and_namespaced_and_known_blocks_pass():
+    from thesis_ctl.validate import ModelWarning
+
+    text = edit('<link name="link2">', '<link name="link2"><contact><lateral_friction value="1"/>'
+                "</contact><drake:proximity_properties/>")  # fmt: skip
+    text = insert_before_end(
+        '<gazebo reference="link1"><material>Gazebo/Grey</material></gazebo>'
+        '<drake:collision_filter_group name="g"/><ros2_control name="x"/>',
+        text,
+    )
+    with pytest.warns(ModelWarning, match=r"unknown element <contact> in <link>.*line \d+") as rec:
+        check(text)
+    assert len(rec) == 1  # gazebo, drake:*, ros2_control and <contact>'s own children are silent
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check(ARM)  # the clean corpus arm gives no warning at all
+        check(insert_before_end('<gazebo><plugin name="p"/></gazebo>'))
+
+
+def test_the_issue_typos_on_a_real_ur5():
+    """``<inertail>`` in a UR5 link (which dropped 1.377 kg) and ``<orgin>`` in a joint."""
+    pytest.importorskip("example_robot_data")
+    path, _ = erd_urdf("ur5")
+    text = path.read_text()
+    i = text.index("<inertial>")
+    j = text.index("</inertial>", i)
+    bad = text[:i] + "<inertail>" + text[i + 10 : j] + "</inertail>" + text[j + 11 :]
+    with pytest.raises(ModelError, match="did you mean <inertial>"):
+        validate_urdf(parse_urdf(bad.encode(), "ur5"), "ur5")
+    k = text.index("<origin", text.index("<joint"))
+    bad = text[:k] + "<orgin" + text[k + 7 :]
+    with pytest.raises(ModelError, match="did you mean <origin>"):
+        validate_urdf(parse_urdf(bad.encode(), "ur5"), "ur5")
+
+
+# --------------------------------------------------------------------------------------------------
+# Massless links: welded to the world accepted with a warning, moving ones refused with a hint
+
+WELDED = """<link name="world"/>
+  <joint name="world_joint" type="fixed"><parent link="world"/><child link="base_link"/></joint>"""
+
+
+def _welded_arm(inertial: str) -> str:
+    """The corpus arm on a ``world`` link, with a sensor link welded to the world carrying
+    ``inertial``."""
+    text = edit('<link name="base_link">', WELDED + '\n  <link name="base_link">')
+    return insert_before_end(
+        f'<link name="mount">{inertial}</link><joint name="mount_joint" type="fixed">'
+        '<parent link="base_link"/><child link="mount"/></joint>', text
+    )  # fmt: skip
+
+
+ZERO_MASS = '<inertial><mass value="0"/>' + inertia("0.001", "0.001", "0.001") + "</inertial>"
+
+
+def test_zero_mass_link_with_inertia_welded_to_the_world_loads_with_a_warning(tmp_path):
+    from thesis_ctl import load_robot
+    from thesis_ctl.validate import ModelWarning
+
+    path = tmp_path / "welded.urdf"
+    path.write_text(_welded_arm(ZERO_MASS))
+    with pytest.warns(ModelWarning, match="link 'mount': mass 0 with non-zero inertia .*ignored"):
+        robot = load_robot(path)
+    # independent truth: the same arm without that inertial has the same dynamics
+    plain = tmp_path / "plain.urdf"
+    plain.write_text(_welded_arm(""))
+    other = load_robot(plain)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q, v, a = robot.random_state(rng)
+        np.testing.assert_allclose(robot.rnea(q, v, a), other.rnea(q, v, a), atol=1e-12)
+
+
+def test_zero_mass_link_with_inertia_welded_by_a_locked_joint_warns():
+    from thesis_ctl.validate import ModelWarning
+
+    text = edit('<link name="base_link">', WELDED + '\n  <link name="base_link">')
+    text = edit('<mass value="1.5"/>', '<mass value="0"/>', text)  # link1, moved by joint1
+    refused(text, "mass is 0 but the inertia is not zero on a moving link",
+            element="link 'link1' <inertial>/<inertia>")  # fmt: skip
+    with pytest.warns(ModelWarning, match="link 'link1'"):
+        check(text, lock_joints=["joint1"])
+
+
+def test_massless_moving_body_says_which_joints_to_lock():
+    link3 = ARM[ARM.index('<link name="link3">') : ARM.index('<joint name="tool_joint"')]
+    text = edit(link3, '<link name="link3"/>\n  ')
+    error = refused(text, "massless moving body", element="joint 'joint3'")
+    assert "lock_joints=['joint3']" in str(error) and "--lock-joints joint3" in str(error)
+    check(text, lock_joints=["joint3"])  # the suggestion works

@@ -26,8 +26,10 @@ References
 
 from __future__ import annotations
 
+import difflib
 import math
 import re
+import warnings
 from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,10 +48,13 @@ __all__ = [
     "INERTIA_ATOL",
     "INERTIA_RTOL",
     "JOINT_TYPES",
+    "KNOWN_ELEMENTS",
     "MAX_DEPTH",
     "MAX_LINKS",
     "MAX_URDF_BYTES",
+    "NEAR_MISS_CUTOFF",
     "JointSummary",
+    "ModelWarning",
     "UrdfSummary",
     "check_mesh_path",
     "parse_urdf",
@@ -84,6 +89,48 @@ the published defects measured in example-robot-data are 2 % of the trace and mo
 INERTIA_ATOL: float = 1e-12
 """Absolute tolerance (kg m²) of the inertia consistency check: CAD round-off noise (icub has
 entries of 1e-18 on bodies that are point masses); any real part is far above it."""
+
+KNOWN_ELEMENTS: dict[str, frozenset[str]] = {
+    "robot": frozenset({"link", "joint", "material", "transmission", "gazebo"}),
+    "link": frozenset({"inertial", "visual", "collision"}),
+    "joint": frozenset(
+        {
+            "origin",
+            "parent",
+            "child",
+            "axis",
+            "calibration",
+            "dynamics",
+            "limit",
+            "mimic",
+            "safety_controller",
+        }
+    ),
+    "inertial": frozenset({"origin", "mass", "inertia"}),
+    "visual": frozenset({"origin", "geometry", "material"}),
+    "collision": frozenset({"origin", "geometry"}),
+}
+"""The child elements of the URDF specification [1]_ for each element whose children are checked.
+An unknown child that is a near-miss of one of these (:data:`NEAR_MISS_CUTOFF`) is an error."""
+
+_TOLERATED_ELEMENTS: dict[str, frozenset[str]] = {
+    # extension blocks and elements that urdfdom skips and published files use; they pass silently
+    "robot": frozenset({"ros2_control", "sensor"}),
+    # a <material> or <verbose> inside <collision> (anymal, tiago, pr2, ...) is ignored by urdfdom
+    "collision": frozenset({"material", "verbose"}),
+}
+
+NEAR_MISS_CUTOFF: float = 0.75
+"""``difflib`` similarity ratio from which an unknown element is taken for a misspelling of a
+known one (``inertail`` ~ ``inertial`` 0.88, ``orgin`` ~ ``origin`` 0.91, ``axes`` ~ ``axis``
+0.75). The closest legitimate extension element in example-robot-data, ``collision_checking`` of
+simple_humanoid, scores 0.67 against ``collision``."""
+
+
+class ModelWarning(UserWarning):
+    """A robot description loads, but something in it is ignored (an unknown element, a massless
+    body with inertia welded to the world)."""
+
 
 _AXIS_MIN_NORM = 1e-12
 _LIMITED_TYPES = frozenset({"revolute", "prismatic"})
@@ -640,8 +687,38 @@ def _joint_mimic(
 # Links and inertia
 
 
-def _link_mass(name: str, node: etree._Element, source: str) -> float:
-    """Check a link's numbers and its inertial; return its mass (0 without ``<inertial>``)."""
+def _welded_links(
+    order: list[str], parent_joint: dict[str, _RawJoint], locked: frozenset[str]
+) -> set[str]:
+    """Links rigidly attached to the world: the root and every link reached from it through
+    fixed (or locked) joints only."""
+    welded = {order[0]}
+    for link in order[1:]:  # parents come first
+        joint = parent_joint[link]
+        if joint.parent in welded and (joint.type == "fixed" or joint.name in locked):
+            welded.add(link)
+    return welded
+
+
+def _lock_hint(joints: Sequence[str]) -> str:
+    names = list(joints)
+    return (
+        f"lock the joint(s) moving it: load_robot(..., lock_joints={names!r}) or "
+        f"--lock-joints {','.join(names)}"
+    )
+
+
+def _link_mass(
+    name: str,
+    node: etree._Element,
+    source: str,
+    *,
+    welded: bool = False,
+) -> float:
+    """Check a link's numbers and its inertial; return its mass (0 without ``<inertial>``).
+
+    A zero-mass inertial with non-zero inertia is refused on a moving link; on a link ``welded``
+    to the world (through fixed or locked joints) it cannot affect the dynamics and only warns."""
     where = _Where(source, f"link {name!r}", node)
     for tag in ("visual", "collision"):
         for shape in node.findall(tag):
@@ -663,6 +740,21 @@ def _link_mass(name: str, node: etree._Element, source: str) -> float:
         raise mass_at.error(f"mass = {mass:g} kg is negative")
     inertia_at = where.sub(inertia_node, "<inertial>/<inertia>")
     inertia = _inertia_tensor(inertia_node, inertia_at)
+    if mass == 0 and np.any(inertia != 0):
+        if welded:
+            warnings.warn(
+                f"{source}: link {name!r}: mass 0 with non-zero inertia (line "
+                f"{inertia_node.sourceline}) ignored: the link is rigidly attached to the "
+                "world, so it cannot affect the dynamics",
+                ModelWarning,
+                stacklevel=4,
+            )
+            return 0.0
+        raise inertia_at.error(
+            "mass is 0 but the inertia is not zero on a moving link; a massless body has no "
+            "rotational inertia (give it a mass, or zero inertia, or drop the <inertial>; "
+            "only a link rigidly attached to the world may carry such an inertial)"
+        )
     _check_inertia(mass, inertia, inertia_at)
     return mass
 
@@ -731,19 +823,80 @@ def _check_moving_mass(
         subtree_mass[parent] += subtree_mass[link]
         if len(subtree_links[parent]) < 4:
             subtree_links[parent].extend(subtree_links[link][: 4 - len(subtree_links[parent])])
-    for link in order[1:]:
+    massless = [
+        link
+        for link in order[1:]
+        if parent_joint[link].type != "fixed"
+        and parent_joint[link].name not in locked
+        and subtree_mass[link] <= 0
+    ]
+    if massless:
+        link = massless[0]
         joint = parent_joint[link]
-        if joint.type != "fixed" and joint.name not in locked and subtree_mass[link] <= 0:
-            moved = ", ".join(repr(n) for n in subtree_links[link][:3])
-            if len(subtree_links[link]) > 3:
-                moved += ", ..."
-            raise ModelError(
-                f"massless moving body: the {joint.type} joint moves links {moved} whose total "
-                "mass is 0, which makes the mass matrix M(q) singular; give the child link an "
-                "<inertial> or make the joint fixed",
-                source=source,
-                element=f"joint {joint.name!r}",
+        moved = ", ".join(repr(n) for n in subtree_links[link][:3])
+        if len(subtree_links[link]) > 3:
+            moved += ", ..."
+        to_lock = [parent_joint[k].name for k in massless]  # every massless moving joint
+        raise ModelError(
+            f"massless moving body: the {joint.type} joint moves links {moved} whose total "
+            "mass is 0, which makes the mass matrix M(q) singular; give the child link an "
+            f"<inertial>, make the joint fixed, or {_lock_hint(to_lock)}",
+            source=source,
+            element=f"joint {joint.name!r}",
+        )
+
+
+# --------------------------------------------------------------------------------------------------
+# Elements
+
+
+def _check_elements(root: etree._Element, source: str) -> None:
+    """Unknown child elements of robot, link, joint, inertial, visual, collision.
+
+    A near-miss of a known element (``<inertail>``, ``<orgin>``) is a :class:`ModelError` naming
+    the line and the element it resembles: urdfdom would silently drop it. Other un-namespaced
+    unknown elements give one :class:`ModelWarning` per (parent kind, tag) — URDF allows
+    extensions; namespaced ones (``drake:...``) and the known extension blocks pass.
+    """
+    unknown: dict[tuple[str, str], list[int]] = {}
+
+    def visit(node: etree._Element, kind: str, where: str) -> None:
+        known = KNOWN_ELEMENTS[kind]
+        for child in node:
+            if not isinstance(child.tag, str) or child.tag.startswith("{"):
+                continue  # comments, processing instructions, namespaced extensions
+            tag = child.tag
+            if tag in known:
+                if kind == "robot" and tag in ("link", "joint"):
+                    name = child.get("name")
+                    visit(child, tag, f"{tag} {name!r}")
+                elif kind == "link" and tag in ("inertial", "visual", "collision"):
+                    visit(child, tag, f"{where} <{tag}>")
+                continue
+            if tag in _TOLERATED_ELEMENTS.get(kind, ()):
+                continue
+            close = difflib.get_close_matches(
+                tag.lower(), sorted(known), n=1, cutoff=NEAR_MISS_CUTOFF
             )
+            if close:
+                raise ModelError(
+                    f"unknown element <{tag}> (line {child.sourceline}) in <{kind}>; did you "
+                    f"mean <{close[0]}>? A misspelled element would be silently ignored "
+                    f"(known children of <{kind}>: {', '.join(sorted(known))})",
+                    source=source,
+                    element=where,
+                )
+            unknown.setdefault((kind, tag), []).append(child.sourceline or 0)
+
+    visit(root, "robot", "<robot>")
+    for (kind, tag), lines in unknown.items():
+        shown = ", ".join(str(n) for n in lines[:5]) + (", ..." if len(lines) > 5 else "")
+        warnings.warn(
+            f"{source}: unknown element <{tag}> in <{kind}> ignored ({len(lines)}x, line "
+            f"{shown}); URDF allows extensions, but check the spelling",
+            ModelWarning,
+            stacklevel=3,
+        )
 
 
 # --------------------------------------------------------------------------------------------------
@@ -813,6 +966,7 @@ def validate_urdf(
             element="<robot>",
         )
     link_nodes, joint_nodes = _check_sizes(root, source)
+    _check_elements(root, source)
     if not link_nodes:
         raise ModelError("no <link>: a URDF needs at least one", source=source, element="<robot>")
     links = _unique_names(link_nodes, "link", source)
@@ -827,8 +981,10 @@ def validate_urdf(
         )
     root_link, order, parent_joint = _tree_order(links, list(raw.values()), source)
     summaries = {name: _joint_summary(joint, raw, source) for name, joint in raw.items()}
-    masses = {name: _link_mass(name, links[name], source) for name in order}
-    _check_moving_mass(order, parent_joint, masses, frozenset(lock_joints), source)
+    locked = frozenset(lock_joints)
+    welded = _welded_links(order, parent_joint, locked)
+    masses = {name: _link_mass(name, links[name], source, welded=name in welded) for name in order}
+    _check_moving_mass(order, parent_joint, masses, locked, source)
     return UrdfSummary(
         robot_name=robot_name,
         root_link=root_link,
