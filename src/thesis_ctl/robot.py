@@ -7,7 +7,11 @@ RNEA/ABA and the joint-torque regressor. This module adds
   although ``rnea``/``crba``/``aba`` include ``model.armature``;
 * an exact Slotine–Li regressor Y(q, v, v_r, a_r) with Y·π = M(q) a_r + C(q, v) v_r + g(q);
 * the parameter vector π (10 per body, then one armature per joint) and ``with_parameters``;
+* optional friction columns (viscous and Coulomb per joint, URDF ``<dynamics>``);
 * base (minimal) parameters and payload parameters (see :mod:`thesis_ctl.parameters`).
+
+The kernels (parameter names, point-mass parameters, Slotine–Li, friction columns) live in the
+leaf module :mod:`thesis_ctl.inertia`, shared with :mod:`thesis_ctl.parameters`.
 
 Every Robot owns its ``pin.Data``: the plant and the controller's model are separate objects with
 separate data, so one can never overwrite the other's scratch space. Pinocchio's Python bindings

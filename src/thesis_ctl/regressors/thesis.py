@@ -1,8 +1,8 @@
 """Hand-written regressors of the thesis's three simulated arms (eqs. 5.11–5.16, re-derived).
 
 The printed regressors 5.11–5.16 are garbled (wrong signs, swapped indices, missing terms); the
-ones here are derived again from the printed models 5.2–5.6, and ``docs/errata/arms.md`` lists
-every printed entry that differs. Each class offers
+ones here are derived again from the printed models 5.2–5.6, and ``docs/thesis-errata.md``
+(sections A and B) lists every printed entry that differs. Each class offers
 
 * ``Y(q, v, a)`` with ``Y θ = M(q) a + C(q, v) v + g(q)``,
 * ``Y_slotine_li(q, v, v_r, a_r)`` with ``Y θ = M(q) a_r + C(q, v) v_r + g(q)``, where C is the
@@ -134,7 +134,7 @@ class ThreeDofRegressor:
     and C is the Christoffel matrix of M, which eq. 5.3 prints correctly. Y is linear in each
     A_i separately, so it is exact for any θ (A4 = 2 A7 holds for every physical arm, not
     assumed here). Printed counterpart: eq. 5.11 (columns in the same order; its errors are
-    listed in ``docs/errata/arms.md``).
+    listed in ``docs/thesis-errata.md``, section B).
     """
 
     name = "thesis_3dof"
