@@ -9,9 +9,9 @@ loader can trust what it hands to Pinocchio:
 
 1. :func:`parse_urdf`: bytes to an XML tree, strictly (no DTD, no entities, no network, no
    recovery, bounded size);
-2. :func:`validate_urdf`: structure (names, one tree), numbers (finite, right arity, limits,
-   axes) and physics (inertia consistency, no massless moving body); returns a
-   :class:`UrdfSummary`;
+2. :func:`validate_urdf`: elements (misspellings refused), structure (names, one tree), numbers
+   (finite, right arity, limits, axes) and physics (inertia consistency, no massless moving
+   body); returns a :class:`UrdfSummary`;
 3. :func:`check_mesh_path`: refuses mesh paths that escape the URDF's folder or a package root;
 4. :func:`validate_model`: after the model is built, ``M(q)`` positive definite and ``aba``
    finite at a few configurations within the joint limits.
@@ -920,15 +920,22 @@ def validate_urdf(
     ``velocity`` required, ``lower``/``upper`` default 0) with ``lower <= upper``; effort,
     velocity, damping and friction ``>= 0``; axes non-zero.
 
+    Elements: an unknown child of ``robot``, ``link``, ``joint``, ``inertial``, ``visual`` or
+    ``collision`` that is a near-miss of a known one (:data:`KNOWN_ELEMENTS`,
+    :data:`NEAR_MISS_CUTOFF`) is refused with the line and the element it resembles; other
+    un-namespaced unknown elements warn (:class:`ModelWarning`).
+
     Inertials: complete (``<mass>`` and all six ``<inertia>`` entries); mass ``>= 0``; zero mass
-    only with zero inertia; principal moments within the triangle inequalities, i.e. the
-    pseudo-inertia positive semi-definite (tolerance :data:`INERTIA_RTOL` · trace +
-    :data:`INERTIA_ATOL`); every movable joint moves a subtree of positive total mass. A mimicked
-    joint must exist and differ from the mimicking one.
+    only with zero inertia, except on a link rigidly attached to the world (through fixed or
+    locked joints), where a non-zero inertia cannot matter and warns; principal moments within
+    the triangle inequalities, i.e. the pseudo-inertia positive semi-definite (tolerance
+    :data:`INERTIA_RTOL` · trace + :data:`INERTIA_ATOL`); every movable joint moves a subtree of
+    positive total mass (the refusal lists the joints to lock). A mimicked joint must exist and
+    differ from the mimicking one.
 
     Floating, planar and mimic joints are reported, not refused; ``<transmission>``,
     ``<gazebo>``, ``<material>`` contents and geometry are not checked; namespaced extension
-    elements are ignored.
+    elements are ignored. ``docs/validation.md`` lists every rule.
 
     Parameters
     ----------
