@@ -244,3 +244,13 @@ def test_default_locks_follow_the_rule_on_every_fixed_base_arm():
 def test_z1_keeps_its_gripper_when_asked():
     r = load_robot("z1", lock_joints=())
     assert r.n == 7 and r.joint_names[-1] == "jointGripper" and r.locked_joints == {}
+
+
+@pytest.mark.parametrize(("name", "n"), [("baxter", 15), ("bravo7_gripper", 6), ("tiago_pro", 21)])
+def test_arms_refused_for_their_fingers_load_with_the_default_gripper_locks(name, n):
+    """Mimic (baxter, tiago_pro) or massless (bravo7_gripper) fingers: refused unlocked, loaded
+    with the default locks, and the refusal says what to lock."""
+    r = load_robot(name)
+    assert r.n == n and r.locked_joints
+    with pytest.raises(ModelError, match="lock"):
+        load_robot(name, lock_joints=())
