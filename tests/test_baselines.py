@@ -100,7 +100,7 @@ def test_berghuis_lyapunov_can_increase_with_table_ix_gains(arms):
     V still decreases overall. (With λ₀ = 0.045, above, V never increases.)"""
     plant = arms["thesis_2dof_vertical"]
     law = make("berghuis", plant)
-    assert law.gains["lambda0"] == 0.5 and np.diag(law.gains["K2"]).tolist() == [5.0, 1.0]
+    assert law.gains["lambda0"] == 0.5 and law.gains["K2"].tolist() == [5.0, 1.0]
     rises = []
     for dt in (1e-3, 5e-4):
         res = simulate(

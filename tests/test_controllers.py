@@ -143,8 +143,8 @@ def test_gain_validation(law_id, arms):
 
 def test_default_gains_are_the_printed_ones_on_the_thesis_arm(arms):
     law = make("whitcomb", arms["thesis_3dof"])
-    np.testing.assert_array_equal(np.diag(law.gains["K1"]), [65.0, 50.0, 25.0])
-    np.testing.assert_array_equal(np.diag(law.gains["K2"]), [9.0, 8.0, 5.0])
+    np.testing.assert_array_equal(law.gains["K1"], [65.0, 50.0, 25.0])
+    np.testing.assert_array_equal(law.gains["K2"], [9.0, 8.0, 5.0])
     assert law.gains["eps0"] == 0.001
     law = make("canudas_nonlinear", arms["thesis_2dof_vertical"])
-    np.testing.assert_array_equal(np.diag(law.gains["Q"]), [35.0, 25.0])
+    np.testing.assert_array_equal(law.gains["Q"], [35.0, 25.0])

@@ -100,15 +100,13 @@ def test_printed_gains_are_the_defaults_on_the_thesis_arms():
             for gain, value in printed.items():
                 got = law.gains[gain]
                 if isinstance(got, np.ndarray):
-                    np.testing.assert_array_equal(
-                        np.diag(got), np.broadcast_to(value, (got.shape[0],))
-                    )
+                    np.testing.assert_array_equal(got, np.broadcast_to(value, got.shape))
                 else:
                     assert got == value, (law_id, name, gain)
     law = make("accel", load_robot("thesis_3dof"))
-    np.testing.assert_array_equal(np.diag(law.gains["K3"]), [0.001, 0.06, 0.001])
+    np.testing.assert_array_equal(law.gains["K3"], [0.001, 0.06, 0.001])
     law = make("bounded", load_robot("thesis_2dof_payload"))
-    assert (law.gains["M_M"][0, 0], law.gains["C_M"][0, 0], law.gains["kg"][0, 0]) == (20, 5, 12)
+    assert (law.gains["M_M"][0], law.gains["C_M"][0], law.gains["kg"][0]) == (20, 5, 12)
 
 
 def test_listed_with_their_equations(capsys):
@@ -207,7 +205,7 @@ def test_accel_resolved_acceleration_and_error_equation(arm3):
     """(M + K3)q̈ = τ₀ − h with τ₀ = τ(q̈ = 0); the error equation (3.8) with W(q, q̇, ṙ, q̈)."""
     law = make("accel", arm3)
     res = simulate(arm3, law, thesis_reference("DEF"), duration=0.2, theta0="half")
-    K3 = law.gains["K3"]
+    K3 = np.diag(law.gains["K3"])
     ts = law.theta_star(arm3)
     for k in range(0, len(res.t), 37):
         q, v, a, z = res.q[k], res.v[k], res.a[k], res.z[k]
@@ -222,7 +220,7 @@ def test_accel_resolved_acceleration_and_error_equation(arm3):
         Wa, _ = law.param.regress(q, v, ref[1], a)
         Mh = estimated_mass_matrix(law.param, q, z)
         lhs = (Mh + K3) @ (ref[2] - a)
-        rhs = -(arm3.C(q, v) @ e2 + law.gains["K1"] @ e1 + law.gains["K2"] @ e2 + Wa @ (z - ts))
+        rhs = -(arm3.C(q, v) @ e2 + law.gains["K1"] * e1 + law.gains["K2"] * e2 + Wa @ (z - ts))
         np.testing.assert_allclose(lhs, rhs, rtol=1e-9, atol=1e-8)
 
 
@@ -234,11 +232,14 @@ def test_p_matrix_against_a_direct_inverse(arm3):
         q, _, _ = arm3.random_state(rng)
         M = arm3.M(q)  # independent route (CRBA) to M̂ at θ̂ = θ*
         P = law.p_matrix(q, ts)
-        np.testing.assert_allclose(P, M @ np.linalg.inv(M + law.gains["K3"]), rtol=1e-10)
+        np.testing.assert_allclose(P, M @ np.linalg.inv(M + np.diag(law.gains["K3"])), rtol=1e-10)
         th = ts * rng.uniform(0.2, 1.5, ts.size)
         Mh = estimated_mass_matrix(law.param, q, th)
         np.testing.assert_allclose(
-            law.p_matrix(q, th), Mh @ np.linalg.inv(Mh + law.gains["K3"]), rtol=1e-9, atol=1e-12
+            law.p_matrix(q, th),
+            Mh @ np.linalg.inv(Mh + np.diag(law.gains["K3"])),
+            rtol=1e-9,
+            atol=1e-12,
         )
 
 
@@ -378,7 +379,7 @@ def test_condition_3_32_is_not_what_the_analysis_needs(payload, vertical):
     assert np.all(b[:, 0] <= M_M + 1e-9)  # row bounds never exceed the matrix bound
 
     def rhs(law):
-        k2 = np.diag(law.gains["K2"])
+        k2 = law.gains["K2"]
         return min(k2.min() / (3 * M_M + 2 * C_M), 4 * k2.min() / (k2.min() + k2.max()))
 
     c1 = make("compensator1", payload)

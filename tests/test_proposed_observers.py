@@ -65,7 +65,6 @@ def test_printed_gains_are_the_defaults_on_the_vertical_arm(vertical):
         law = make(law_id, vertical)
         for name, value in printed.items():
             got = law.gains[name]
-            got = np.diag(got) if isinstance(got, np.ndarray) else got
             np.testing.assert_allclose(got, np.broadcast_to(value, np.shape(got)), err_msg=name)
     # Table V adapts nine parameters, Table VI eight (the thesis regressor without J)
     assert make("observer_uncertainty", vertical).p == 9
@@ -119,7 +118,7 @@ def test_adaptive_law_is_the_printed_equations(law_id, arm, vertical, ur5):
     q, _, ref, z = _state(law, robot, rng)
     tau, zdot = law.calc(0.7, z, Measurement(q), ref)
     sl = law.state_slices()
-    g = {k: (np.diag(v) if isinstance(v, np.ndarray) else v) for k, v in law.gains.items()}
+    g = law.gains
     r, rd, rdd = ref
     x1h, x2h = z[sl["x1_hat"]], z[sl["x2_hat"]]
     M, C, gq = robot.M, robot.C, robot.g(q)
@@ -171,7 +170,7 @@ def test_nonlinear_law_is_the_printed_equations(law_id, arm, kw, vertical, ur5):
     t = 0.7
     tau, zdot = law.calc(t, z, Measurement(q), ref)
     sl = law.state_slices()
-    g = {k: (np.diag(v) if isinstance(v, np.ndarray) else v) for k, v in law.gains.items()}
+    g = law.gains
     r, rd, rdd = ref
     x1h, x2h = z[sl["x1_hat"]], z[sl["x2_hat"]]
     M, C, gq = robot.M(q), robot.C, robot.g(q)
@@ -336,7 +335,7 @@ def test_e_block_of_the_lyapunov_rate_is_indefinite_for_the_printed_gains(vertic
 
     for law_id in NONLINEAR:
         g = make(law_id, vertical).gains
-        assert min_eig(g["K1"][0, 0], g["K2"][0, 0]) < -100.0
+        assert min_eig(g["K1"][0], g["K2"][0]) < -100.0
     assert min_eig(100.0, 100.0) > 0.0
     lm = min(np.linalg.eigvalsh(M).min() for M in Ms)
     assert 0.76 < lm < 0.77

@@ -81,10 +81,10 @@ class AccelFeedback(Controller):
         return {"K3": [0.7, 0.3]}
 
     def calc(self, t, z, meas, ref):
-        return 2.0 * self.robot.g(meas.q) - self.gains["K3"] @ meas.a, np.zeros(0)
+        return 2.0 * self.robot.g(meas.q) - self.gains["K3"] * meas.a, np.zeros(0)
 
     def dtau_da(self, t, z, meas, ref):
-        return -self.gains["K3"]
+        return -np.diag(self.gains["K3"])
 
 
 def test_computed_torque_with_exact_model_tracks_exactly(vertical):

@@ -292,6 +292,8 @@ def _has_boundary_layer(controller: Controller) -> bool:
 
 def _gain_json(v):
     if isinstance(v, np.ndarray):
+        if v.ndim == 1:  # a diagonal gain, stored as its diagonal
+            return v.tolist()
         return np.diag(v).tolist() if np.all(v == np.diag(np.diag(v))) else v.tolist()
     return v
 

@@ -75,9 +75,12 @@ class Gain:
     Attributes
     ----------
     kind
-        ``"scalar"`` (a number), ``"diag"`` (n×n diagonal: scalar, n numbers or a diagonal
-        matrix), ``"matrix"`` (n×n symmetric: also accepts the ``diag`` forms), ``"param"``
-        (p×p over the law's parameter vector: scalar or p numbers, stored as a diagonal).
+        ``"scalar"`` (a number, stored as a float); ``"diag"`` (an n×n diagonal matrix, given
+        as a scalar, n numbers or a diagonal matrix, **stored as its diagonal**, shape (n,));
+        ``"param"`` (a p×p diagonal over the law's parameter vector, given as a scalar, p
+        numbers or a diagonal matrix, stored as its diagonal, shape (p,)); ``"matrix"`` (n×n
+        symmetric, also given in the ``diag`` forms, stored as an n×n matrix). Stored arrays
+        are read-only; a diagonal gain K acts on a vector x as ``K * x``.
     sign
         ``"positive"`` (> 0, or positive definite), ``"nonnegative"`` or ``"any"``.
     doc
@@ -281,15 +284,25 @@ class Controller(ABC):
             if arr.shape != (size,):
                 raise GainError(law, name, f"needs {size} diagonal entries, got {arr.shape[0]}")
             _check_sign(law, name, spec.sign, arr)
-            return np.diag(arr)
+            return _frozen(np.diag(arr) if spec.kind == "matrix" else arr.copy())
         if arr.shape != (size, size):
             raise GainError(law, name, f"must be {size}×{size}, got shape {arr.shape}")
-        if spec.kind in ("diag", "param") and np.any(arr != np.diag(np.diag(arr))):
-            raise GainError(law, name, "must be diagonal")
+        if spec.kind in ("diag", "param"):
+            if np.any(arr != np.diag(np.diag(arr))):
+                raise GainError(law, name, "must be diagonal")
+            diagonal = np.diag(arr).copy()
+            _check_sign(law, name, spec.sign, diagonal)
+            return _frozen(diagonal)
         if not np.allclose(arr, arr.T, rtol=0, atol=1e-12 * max(1.0, np.abs(arr).max())):
             raise GainError(law, name, "must be symmetric")
         _check_sign(law, name, spec.sign, np.linalg.eigvalsh(arr), matrix=True)
-        return arr
+        return _frozen(arr.copy())
+
+
+def _frozen(arr: np.ndarray) -> np.ndarray:
+    """``arr`` made read-only: a law's stored gains cannot be changed behind its back."""
+    arr.flags.writeable = False
+    return arr
 
 
 def _check_sign(law: str, name: str, sign: str, values: np.ndarray, matrix: bool = False) -> None:

@@ -84,14 +84,14 @@ class AdaptiveSlidingObserver(AdaptiveController):
 
     def setup(self):
         g = self.gains
-        self._k2 = np.diag(g["K2"]).copy()
-        self._lam = np.diag(g["Lam"]).copy()
-        self._l1 = np.diag(g["Lam1"]).copy()
-        self._l2 = np.diag(g["Lam2"]).copy()
-        self._g1 = np.diag(g["Gamma1"]).copy()
-        self._g2 = np.diag(g["Gamma2"]).copy()
-        self._gi = np.diag(g["Gamma_inv"]).copy()
-        self._ge = np.diag(g["Gamma_e"]).copy() if "Gamma_e" in g else None
+        self._k2 = g["K2"]
+        self._lam = g["Lam"]
+        self._l1 = g["Lam1"]
+        self._l2 = g["Lam2"]
+        self._g1 = g["Gamma1"]
+        self._g2 = g["Gamma2"]
+        self._gi = g["Gamma_inv"]
+        self._ge = g["Gamma_e"] if "Gamma_e" in g else None
         self._bl = g["boundary_layer"]
         sl = self.state_slices()
         self._th, self._x1, self._x2 = sl["theta_hat"], sl["x1_hat"], sl["x2_hat"]
@@ -273,12 +273,12 @@ class CanudasNonlinear(Controller):
 
     def setup(self):
         g = self.gains
-        self._k1 = np.diag(g["K1"]).copy()
-        self._k2 = np.diag(g["K2"]).copy()
-        self._l1 = np.diag(g["Lam1"]).copy()
-        self._g1 = np.diag(g["Gamma1"]).copy()
-        self._g2 = np.diag(g["Gamma2"]).copy()
-        self._Q = g["Q"].copy()
+        self._k1 = g["K1"]
+        self._k2 = g["K2"]
+        self._l1 = g["Lam1"]
+        self._g1 = g["Gamma1"]
+        self._g2 = g["Gamma2"]
+        self._Q = np.diag(g["Q"])  # Q − π1 (a matrix) multiplies Λ1 s
         self._bl = g["boundary_layer"]
         sl = self.state_slices()
         self._x1, self._x2 = sl["x1_hat"], sl["x2_hat"]

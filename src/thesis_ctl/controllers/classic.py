@@ -34,8 +34,8 @@ class PDGravity(Controller):
         return {"Kp": kp, "Kd": kd}
 
     def setup(self):
-        self._kp = np.diag(self.gains["Kp"]).copy()
-        self._kd = np.diag(self.gains["Kd"]).copy()
+        self._kp = self.gains["Kp"]
+        self._kd = self.gains["Kd"]
         self._empty = np.zeros(0)
 
     def calc(self, t, z, meas, ref):
@@ -69,8 +69,8 @@ class ComputedTorque(Controller):
         return {"Kp": 100.0, "Kd": 20.0}
 
     def setup(self):
-        self._kp = np.diag(self.gains["Kp"]).copy()
-        self._kd = np.diag(self.gains["Kd"]).copy()
+        self._kp = self.gains["Kp"]
+        self._kd = self.gains["Kd"]
         self._empty = np.zeros(0)
 
     def calc(self, t, z, meas, ref):

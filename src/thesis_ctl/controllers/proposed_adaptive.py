@@ -383,10 +383,10 @@ class AccelFeedback(AdaptiveController):
         return {"K1": kp, "K2": kd, "K3": 0.01 * _mid_mass(robot), "eps0": 0.1, "kg": 1.0}
 
     def setup(self):
-        self._k1 = np.diag(self.gains["K1"]).copy()
-        self._k2 = np.diag(self.gains["K2"]).copy()
-        self._k3 = np.diag(self.gains["K3"]).copy()
-        self._kg = np.diag(self.gains["kg"]).copy()
+        self._k1 = self.gains["K1"]
+        self._k2 = self.gains["K2"]
+        self._k3 = self.gains["K3"]
+        self._kg = self.gains["kg"]
         self._eps0 = self.gains["eps0"]
 
     def p_matrix(self, q: np.ndarray, theta_hat: np.ndarray) -> np.ndarray:
@@ -526,10 +526,10 @@ class _Compensator(AdaptiveController):
 
     def setup(self):
         g = self.gains
-        self._k1 = np.diag(g["K1"]).copy() if "K1" in g else None
-        self._k2 = np.diag(g["K2"]).copy()
-        self._sig = np.diag(g["sigma"]).copy()
-        self._kg = np.diag(g["kg"]).copy()
+        self._k1 = g["K1"] if "K1" in g else None
+        self._k2 = g["K2"]
+        self._sig = g["sigma"]
+        self._kg = g["kg"]
         self._lam0 = g["lambda0"]
         self._lam01 = g.get("lambda01", g["lambda0"])
 
@@ -962,12 +962,12 @@ class BoundedForm(Controller):
 
     def setup(self):
         g = self.gains
-        self._k1 = np.diag(g["K1"]).copy()
-        self._k2 = np.diag(g["K2"]).copy()
-        self._sig = np.diag(g["sigma"]).copy()
-        self._kg = np.diag(g["kg"]).copy()
+        self._k1 = g["K1"]
+        self._k2 = g["K2"]
+        self._sig = g["sigma"]
+        self._kg = g["kg"]
         self._lam0 = g["lambda0"]
-        self._tmax = np.concatenate([np.diag(g["M_M"]), np.diag(g["C_M"]), np.diag(g["G_M"])])
+        self._tmax = np.concatenate([g["M_M"], g["C_M"], g["G_M"]])
         self._delta = g["boundary_layer"]
 
     def state_blocks(self):

@@ -485,10 +485,10 @@ class ObserverExtended(CanudasNonlinear):
     def setup(self):
         super().setup()
         g = self.gains
-        self._ge1 = np.diag(g["Gamma_e1"]).copy()
-        self._ge2 = np.diag(g["Gamma_e2"]).copy()
-        self._s2 = 1.0 + np.diag(g["sigma"]) ** 2  # I + σ²
-        self._L1 = np.diag(g["L1"]).copy()
+        self._ge1 = g["Gamma_e1"]
+        self._ge2 = g["Gamma_e2"]
+        self._s2 = 1.0 + g["sigma"] ** 2  # I + σ²
+        self._L1 = g["L1"]
 
     def e_sq(self, e: np.ndarray) -> np.ndarray:
         """The e² vector of 4.50: e∘e (default), e∘|e| or ‖e‖² on every joint."""
@@ -629,8 +629,8 @@ class ObserverSignSign(ObserverExtended):
 
     def setup(self):
         super().setup()
-        self._L2 = np.diag(self.gains["L2"]).copy()
-        self._a = np.diag(self.gains["tau_d"]).copy()
+        self._L2 = self.gains["L2"]
+        self._a = self.gains["tau_d"]
 
     def disturbance_torque(self, t: float) -> np.ndarray:
         """τ_d(t) = a(cos 2t + cos 3t) on every joint (Table VIII)."""

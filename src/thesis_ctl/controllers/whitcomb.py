@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from thesis_ctl.controllers.adaptive import AdaptiveController, generic_pd
 from thesis_ctl.controllers.base import Gain, norm
 
@@ -55,9 +53,9 @@ class Whitcomb(AdaptiveController):
         return {"K1": kp, "K2": kd, "eps0": 0.1, "kg": 1.0}
 
     def setup(self):
-        self._k1 = np.diag(self.gains["K1"]).copy()
-        self._k2 = np.diag(self.gains["K2"]).copy()
-        self._kg = np.diag(self.gains["kg"]).copy()
+        self._k1 = self.gains["K1"]
+        self._k2 = self.gains["K2"]
+        self._kg = self.gains["kg"]
         self._eps0 = self.gains["eps0"]
 
     def calc(self, t, z, meas, ref):
