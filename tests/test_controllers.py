@@ -8,7 +8,16 @@ import numpy as np
 import pytest
 
 from thesis_ctl import GainError, UnknownNameError, load_robot
-from thesis_ctl.controllers import REGISTRY, Controller, Measurement, available, get, make
+from thesis_ctl.controllers import (
+    PRINTED_GAINS,
+    REGISTRY,
+    Controller,
+    Measurement,
+    available,
+    get,
+    make,
+    printed_gains,
+)
 
 LAWS = sorted(REGISTRY)
 
@@ -148,3 +157,43 @@ def test_default_gains_are_the_printed_ones_on_the_thesis_arm(arms):
     assert law.gains["eps0"] == 0.001
     law = make("canudas_nonlinear", arms["thesis_2dof_vertical"])
     np.testing.assert_array_equal(law.gains["Q"], [35.0, 25.0])
+
+
+def test_every_printed_gain_is_the_default_on_its_arm_and_its_exact_variant():
+    from thesis_ctl.loading import bundled_robots
+
+    bundled = bundled_robots()
+    assert {arm for _, arm in PRINTED_GAINS} == {
+        "thesis_3dof",
+        "thesis_2dof_payload",
+        "thesis_2dof_vertical",
+    }
+    for (law_id, arm), printed in PRINTED_GAINS.items():
+        assert law_id in REGISTRY, law_id
+        for name in (arm, arm + "_exact"):
+            if name not in bundled:
+                continue
+            law = make(law_id, load_robot(name))
+            assert set(printed) <= set(law.gain_specs), (law_id, arm)
+            for gain, value in printed.items():
+                got = law.gains[gain]
+                if isinstance(got, np.ndarray):
+                    np.testing.assert_array_equal(got, np.broadcast_to(value, got.shape))
+                else:
+                    assert got == value, (law_id, name, gain)
+
+
+def test_printed_gains_lookup():
+    assert printed_gains("whitcomb", "thesis_3dof")["K1"] == [65.0, 50.0, 25.0]
+    assert printed_gains("whitcomb", "thesis_3dof_exact") == printed_gains(
+        "whitcomb", "thesis_3dof"
+    )
+    assert (
+        printed_gains("whitcomb", None) == {} and printed_gains("pd_gravity", "thesis_3dof") == {}
+    )
+    # a copy: changing it does not change the table
+    printed_gains("whitcomb", "thesis_3dof")["eps0"] = 99.0
+    assert PRINTED_GAINS[("whitcomb", "thesis_3dof")]["eps0"] == 0.001
+    # a variant shares its parent's gains (accel_printed uses accel's)
+    law = make("accel_printed", load_robot("thesis_3dof"))
+    np.testing.assert_array_equal(law.gains["K3"], [0.001, 0.06, 0.001])

@@ -16,7 +16,6 @@ import pytest
 from thesis_ctl import load_robot, simulate
 from thesis_ctl.controllers import Measurement, make
 from thesis_ctl.controllers.proposed_adaptive import (
-    PRINTED_GAINS,
     AccelFeedback,
     dynamics_bounds,
     estimated_mass_matrix,
@@ -89,20 +88,7 @@ def _pct(res):
 
 # ------------------------------------------------------------------------------ defaults
 def test_printed_gains_are_the_defaults_on_the_thesis_arms():
-    from thesis_ctl.loading import bundled_robots
-
-    bundled = bundled_robots()
-    for (law_id, arm), printed in PRINTED_GAINS.items():
-        for name in (arm, arm + "_exact"):
-            if name not in bundled:
-                continue
-            law = make(law_id, load_robot(name))
-            for gain, value in printed.items():
-                got = law.gains[gain]
-                if isinstance(got, np.ndarray):
-                    np.testing.assert_array_equal(got, np.broadcast_to(value, got.shape))
-                else:
-                    assert got == value, (law_id, name, gain)
+    """Values typed from Tables II and IV (the table-wide check is in test_controllers.py)."""
     law = make("accel", load_robot("thesis_3dof"))
     np.testing.assert_array_equal(law.gains["K3"], [0.001, 0.06, 0.001])
     law = make("bounded", load_robot("thesis_2dof_payload"))
@@ -270,14 +256,14 @@ def test_accel_printed_V_increases_because_theta_terms_do_not_cancel(arm3):
     assert _rise(res.t, V) > 0.1
     parts = np.array(
         [
-            law.lyapunov_rate(
+            law.lyapunov_rate_parts(
                 arm3,
                 res.t[k],
                 res.q[k],
                 res.v[k],
                 res.z[k],
                 (res.r[k], res.rd[k], res.rdd[k]),
-                res.a[k],
+                a=res.a[k],
             )
             for k in range(len(res.t))
         ]
@@ -294,8 +280,39 @@ def test_accel_printed_V_increases_because_theta_terms_do_not_cancel(arm3):
 def test_accel_exact_variant_augmented_V_never_increases(arm3):
     law = AccelFeedback(arm3, adaptation="exact")
     res = simulate(arm3, law, thesis_reference("ABC"), duration=2.0, theta0="zero")
-    Va = _series(law, arm3, res, inertia="augmented")
+    Va = _series(law, arm3, res, form="augmented")
     assert _rise(res.t, Va) < 1e-9
+
+
+def test_accel_exact_variant_rate_of_3_11_matches_finite_differences(arm3):
+    """V̇ of (3.11) with the plant's M along the exact adaptation: the formula of
+    lyapunov_rate_parts against np.gradient of V."""
+    law = AccelFeedback(arm3, adaptation="exact")
+    res = simulate(arm3, law, thesis_reference("DEF"), duration=0.5, theta0="half")
+    V = _series(law, arm3, res)
+    rate = np.array(
+        [
+            law.lyapunov_rate(
+                arm3,
+                res.t[k],
+                res.q[k],
+                res.v[k],
+                res.z[k],
+                (res.r[k], res.rd[k], res.rdd[k]),
+                a=res.a[k],
+            )
+            for k in range(len(res.t))
+        ]
+    )
+    ok = _away_from(res.t, ())
+    dV = np.gradient(V, res.t)
+    assert np.abs(dV[ok] - rate[ok]).max() < 1e-2 * np.abs(rate[ok]).max()
+    with pytest.raises(ValueError, match="q̈"):
+        law.lyapunov_rate(
+            arm3, 0.0, res.q[0], res.v[0], res.z[0], (res.r[0], res.rd[0], res.rdd[0])
+        )
+    with pytest.raises(ValueError, match="form"):
+        law.lyapunov(arm3, 0.0, res.q[0], res.v[0], res.z[0], (res.r[0],) * 3, form="inertia")
 
 
 @pytest.mark.parametrize("law_id", ["compensator1", "compensator3", "bounded"])

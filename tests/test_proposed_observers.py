@@ -21,7 +21,7 @@ import pytest
 
 from thesis_ctl import ConfigError, load_robot
 from thesis_ctl.controllers import Measurement, make
-from thesis_ctl.controllers.proposed_observers import THESIS_GAINS, SubsetParameterization
+from thesis_ctl.controllers.proposed_observers import SubsetParameterization
 from thesis_ctl.parameters import make_parameterization
 from thesis_ctl.simulate import simulate
 from thesis_ctl.trajectories import make_reference, thesis_reference
@@ -60,12 +60,7 @@ def _obs_err(res):
 
 # ------------------------------------------------------------------------- defaults, options
 def test_printed_gains_are_the_defaults_on_the_vertical_arm(vertical):
-    for (law_id, arm), printed in THESIS_GAINS.items():
-        assert arm == VERT
-        law = make(law_id, vertical)
-        for name, value in printed.items():
-            got = law.gains[name]
-            np.testing.assert_allclose(got, np.broadcast_to(value, np.shape(got)), err_msg=name)
+    # every entry of the printed-gains table is checked in test_controllers.py; here:
     # Table V adapts nine parameters, Table VI eight (the thesis regressor without J)
     assert make("observer_uncertainty", vertical).p == 9
     law = make("observer_tracking", vertical)

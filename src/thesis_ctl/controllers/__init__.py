@@ -13,13 +13,25 @@ from thesis_ctl.controllers.base import Controller, Gain, Measurement, sgn
 from thesis_ctl.controllers.berghuis import Berghuis
 from thesis_ctl.controllers.canudas import CanudasAdaptive, CanudasNonlinear
 from thesis_ctl.controllers.classic import ComputedTorque, PDGravity
+from thesis_ctl.controllers.defaults import PRINTED_GAINS, printed_gains
 from thesis_ctl.controllers.proposed_adaptive import LAWS as _PROPOSED_ADAPTIVE
 from thesis_ctl.controllers.proposed_observers import LAWS as _PROPOSED_OBSERVERS
 from thesis_ctl.controllers.whitcomb import Whitcomb
 from thesis_ctl.errors import UnknownNameError
 from thesis_ctl.robot import Robot
 
-__all__ = ["REGISTRY", "Controller", "Gain", "Measurement", "available", "get", "make", "sgn"]
+__all__ = [
+    "PRINTED_GAINS",
+    "REGISTRY",
+    "Controller",
+    "Gain",
+    "Measurement",
+    "available",
+    "get",
+    "make",
+    "printed_gains",
+    "sgn",
+]
 
 #: id → law class, in the order `thesis-ctl list` prints them (baselines, then proposed laws).
 REGISTRY: dict[str, type[Controller]] = {

@@ -10,7 +10,7 @@ from thesis_ctl.controllers.base import Controller, Reference3
 from thesis_ctl.parameters import Parameterization, make_parameterization
 from thesis_ctl.robot import Robot
 
-__all__ = ["AdaptiveController", "generic_pd"]
+__all__ = ["AdaptiveController", "generic_pd", "mid_range_mass"]
 
 
 class AdaptiveController(Controller):
@@ -61,8 +61,14 @@ class AdaptiveController(Controller):
 def generic_pd(robot: Robot, omega: float = 10.0, zeta: float = 1.0) -> tuple[np.ndarray, ...]:
     """Diagonal PD gains for an arm with no printed gains: K_p = ω² m_ii, K_d = 2ζω m_ii, with
     m_ii the diagonal of the model's M at the middle of the joint range (0 where unbounded)."""
+    m = mid_range_mass(robot)
+    return omega**2 * m, 2 * zeta * omega * m
+
+
+def mid_range_mass(robot: Robot) -> np.ndarray:
+    """The diagonal m_ii of the model's M at the middle of the joint range (0 where a limit is
+    unbounded), floored at 10⁻³ of its largest entry."""
     lo = np.where(np.isfinite(robot.lower), robot.lower, 0.0)
     hi = np.where(np.isfinite(robot.upper), robot.upper, 0.0)
     m = np.diag(robot.M(0.5 * (lo + hi))).copy()
-    m = np.maximum(m, 1e-3 * max(float(m.max()), 1e-6))
-    return omega**2 * m, 2 * zeta * omega * m
+    return np.maximum(m, 1e-3 * max(float(m.max()), 1e-6))

@@ -25,7 +25,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from thesis_ctl.errors import GainError
+from thesis_ctl.errors import ConfigError, GainError
 from thesis_ctl.robot import Robot
 
 __all__ = [
@@ -163,10 +163,10 @@ class Controller(ABC):
     @classmethod
     def default_gains(cls, robot: Robot) -> dict[str, Any]:
         """Default gains for ``robot``: the thesis's printed gains on its own arm (looked up in
-        :mod:`thesis_ctl.controllers.defaults`), else :meth:`generic_gains`."""
-        from thesis_ctl.controllers.defaults import thesis_gains
+        :data:`thesis_ctl.controllers.defaults.PRINTED_GAINS`), else :meth:`generic_gains`."""
+        from thesis_ctl.controllers.defaults import printed_gains
 
-        printed = thesis_gains(cls.gains_id or cls.id, robot.thesis_arm) if robot.thesis_arm else {}
+        printed = printed_gains(cls.gains_id or cls.id, robot.thesis_arm)
         return printed if printed else cls.generic_gains(robot)
 
     @classmethod
@@ -210,12 +210,78 @@ class Controller(ABC):
         """The true parameter vector of ``plant`` in this law's parameterization."""
         raise NotImplementedError(f"{self.id} has no parameter estimate")
 
+    # -------------------------------------------------------------- Lyapunov analysis
+    #: the Lyapunov functions the law states, by name (an equation number, or a name the law's
+    #: docstring explains); the first is the default ``form``. Empty: it states none.
+    lyapunov_forms: ClassVar[tuple[str, ...]] = ()
+
     def lyapunov(
-        self, plant: Robot, t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray, ref: Reference3
+        self,
+        plant: Robot,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray,
+        z: np.ndarray,
+        ref: Reference3,
+        *,
+        a: np.ndarray | None = None,
+        form: str | None = None,
     ) -> float:
-        """The thesis's Lyapunov function of this closed loop, evaluated with the plant's true
-        M and θ* (for tests and analysis; not used by the law)."""
+        """The thesis's Lyapunov function V of this closed loop at one instant.
+
+        All three analysis helpers — :meth:`lyapunov`, :meth:`lyapunov_rate` and a law's
+        ``lyapunov_bound`` (an upper bound on V̇, where only a bound is derived) — take the same
+        arguments and return one float. They are for tests and analysis; the law never calls
+        them.
+
+        Parameters
+        ----------
+        plant
+            The true arm: V is evaluated with its M(q) and its θ* (:meth:`theta_star`).
+        t, q, v, z, ref
+            Time, the plant's true q and q̇, the law's state z and the reference (r, ṙ, r̈),
+            e.g. one recorded sample of a :class:`~thesis_ctl.result.SimulationResult`.
+        a
+            The plant's q̈ at that instant: needed only by the rate of a law that measures q̈
+            (ignored otherwise).
+        form
+            Which of :attr:`lyapunov_forms` (default: the first).
+
+        Raises
+        ------
+        NotImplementedError
+            If the law states no such function; :class:`~thesis_ctl.errors.ConfigError` for a
+            form it does not know or a missing ``a``.
+        """
         raise NotImplementedError(f"{self.id} states no Lyapunov function")
+
+    def lyapunov_rate(
+        self,
+        plant: Robot,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray,
+        z: np.ndarray,
+        ref: Reference3,
+        *,
+        a: np.ndarray | None = None,
+        form: str | None = None,
+    ) -> float:
+        """V̇ along the closed loop, from the formula the law's docstring derives (arguments as
+        :meth:`lyapunov`); compare with finite differences of :meth:`lyapunov`."""
+        raise NotImplementedError(f"{self.id} derives no closed-form V̇")
+
+    def _lyapunov_form(self, form: str | None, allowed: tuple[str, ...] | None = None) -> str:
+        """``form`` checked against ``allowed`` (default :attr:`lyapunov_forms`); None → the
+        first."""
+        allowed = self.lyapunov_forms if allowed is None else allowed
+        if form is None:
+            return allowed[0]
+        if form not in allowed:
+            raise ConfigError(
+                f"{self.id}: unknown Lyapunov form {form!r}; known: {', '.join(allowed)}"
+            )
+        return form
 
     # -------------------------------------------------------------- state layout
     @property
@@ -246,7 +312,8 @@ class Controller(ABC):
     # -------------------------------------------------------------- description
     @classmethod
     def describe(cls) -> dict[str, Any]:
-        """id, title, equations, measures, smooth, adaptive, proposed, gains (with docs)."""
+        """id, title, equations, measures, smooth, adaptive, proposed, recommended_dt,
+        lyapunov_forms, gains (with docs)."""
         return {
             "id": cls.id,
             "title": cls.title,
@@ -256,6 +323,7 @@ class Controller(ABC):
             "adaptive": cls.adaptive,
             "proposed": cls.proposed,
             "recommended_dt": cls.recommended_dt,
+            "lyapunov_forms": list(cls.lyapunov_forms),
             "gains": {k: g.doc for k, g in cls.gain_specs.items()},
         }
 

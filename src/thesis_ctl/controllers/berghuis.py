@@ -46,6 +46,7 @@ class Berghuis(AdaptiveController):
         "lambda0": Gain("scalar", doc="λ₀ of λ = λ₀ / (1 + ‖e‖)"),
         "kg": Gain("param", doc="adaptation gain k_g (p×p diagonal)"),
     }
+    lyapunov_forms = ("3.37",)  # [7]'s V, the form of 3.37
 
     @classmethod
     def generic_gains(cls, robot):
@@ -69,7 +70,9 @@ class Berghuis(AdaptiveController):
         zdot = -self._kg * (W.T @ (ed + lam * e))
         return tau, zdot
 
-    def lyapunov(self, plant, t, q, v, z, ref):
+    def lyapunov(self, plant, t, q, v, z, ref, *, a=None, form=None):
+        """V = ½SᵀM(q)S + ½eᵀK₁e + ½θ̃ᵀk_g⁻¹θ̃ with the plant's M(q) and θ*."""
+        self._lyapunov_form(form)
         r, rd, _ = ref
         e = q - r
         ed = v - rd

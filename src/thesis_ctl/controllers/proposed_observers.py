@@ -26,7 +26,6 @@ The right-hand sides are discontinuous (sgn): integrate with a fixed step, or se
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -34,100 +33,18 @@ import pinocchio as pin
 from thesis_ctl.controllers.adaptive import generic_pd
 from thesis_ctl.controllers.base import Gain, norm, sgn
 from thesis_ctl.controllers.canudas import AdaptiveSlidingObserver, CanudasNonlinear
-from thesis_ctl.controllers.defaults import register_printed_gains
 from thesis_ctl.errors import ConfigError
 from thesis_ctl.parameters import Parameterization, make_parameterization
 from thesis_ctl.robot import Robot
 
 __all__ = [
     "LAWS",
-    "THESIS_GAINS",
     "ObserverExtended",
     "ObserverSignSign",
     "ObserverTracking",
     "ObserverUncertainty",
     "SubsetParameterization",
 ]
-
-# (law id, arm) -> the printed gains (chapter 5), the defaults of each law on the thesis's arm.
-THESIS_GAINS: dict[tuple[str, str], dict[str, Any]] = {
-    # Section 5.5, Table V: "Λ1 = Λ2 = diag[0.1, 0.1]; Γ1 = diag[0.001, 0.001]; Γ2 = diag[10, 10];
-    # K2 = diag[200, 200]; Γ⁻¹ = 17 I9; σ01 = 1, σ11 = 8, σ12 = 8; Λ = diag[10, 1]; λ1 = 0.001".
-    # Λ1 as printed (λ1 = 0.001 conflicts with it; errata C4). Boundary layer: not printed (sgn).
-    ("observer_uncertainty", "thesis_2dof_vertical"): {
-        "K2": 200.0,
-        "Lam": [10.0, 1.0],
-        "Lam1": 0.1,
-        "Lam2": 0.1,
-        "Gamma1": 0.001,
-        "Gamma2": 10.0,
-        "Gamma_inv": 17.0,
-        "sigma01": 1.0,
-        "sigma11": 8.0,
-        "sigma12": 8.0,
-        "boundary_layer": 0.0,
-    },
-    # Section 5.6, Table VI: as Table V but "Γe = Γ2 = diag[10, 10]; K2 = diag[280, 280];
-    # Γ⁻¹ = 17 I8" (eight parameters: the thesis regressor without J, see SubsetParameterization).
-    ("observer_tracking", "thesis_2dof_vertical"): {
-        "K2": 280.0,
-        "Lam": [10.0, 1.0],
-        "Lam1": 0.1,
-        "Lam2": 0.1,
-        "Gamma1": 0.001,
-        "Gamma2": 10.0,
-        "Gamma_e": 10.0,
-        "Gamma_inv": 17.0,
-        "sigma01": 1.0,
-        "sigma11": 8.0,
-        "sigma12": 8.0,
-        "boundary_layer": 0.0,
-    },
-    # Section 5.7, Table VII: "Λ1 = diag[0.07, 0.07]; Γ1 = Γ2 = diag[500, 500]; Q = diag[35, 25];
-    # Γe1 = Γe2 = diag[5, 5]; K1 = diag[280, 280]; K2 = diag[5, 5]; σ = 23; L1 = diag[0.05, 0.05];
-    # ξ0 = ξ1 = ξ2 = 0.05".
-    ("observer_extended", "thesis_2dof_vertical"): {
-        "K1": 280.0,
-        "K2": 5.0,
-        "Lam1": 0.07,
-        "Gamma1": 500.0,
-        "Gamma2": 500.0,
-        "Q": [35.0, 25.0],
-        "Gamma_e1": 5.0,
-        "Gamma_e2": 5.0,
-        "sigma": 23.0,
-        "L1": 0.05,
-        "xi0": 0.05,
-        "xi1": 0.05,
-        "xi2": 0.05,
-        "boundary_layer": 0.0,
-    },
-    # Section 5.8, Table VIII: "Λ1 = diag[0.07, 0.07]; Γ1 = diag[500, 500]; Γ2 = diag[100, 100];
-    # Ω = diag[35, 25] (read Q); Γe1 = Γe2 = diag[5, 5]; K1 = diag[580, 580]; K2 = diag[5, 5];
-    # σ = 23; L1 = diag[0.05, 0.05]; L2 = diag[0.001, 0.001]; ξ0 = ξ1 = ξ2 = 0.05;
-    # τd = 0.05(cos 2t + cos 3t)".
-    ("observer_signsign", "thesis_2dof_vertical"): {
-        "K1": 580.0,
-        "K2": 5.0,
-        "Lam1": 0.07,
-        "Gamma1": 500.0,
-        "Gamma2": 100.0,
-        "Q": [35.0, 25.0],
-        "Gamma_e1": 5.0,
-        "Gamma_e2": 5.0,
-        "sigma": 23.0,
-        "L1": 0.05,
-        "L2": 0.001,
-        "xi0": 0.05,
-        "xi1": 0.05,
-        "xi2": 0.05,
-        "tau_d": 0.05,
-        "boundary_layer": 0.0,
-    },
-}
-
-
-register_printed_gains(THESIS_GAINS)
 
 
 class SubsetParameterization(Parameterization):
@@ -265,6 +182,7 @@ class ObserverUncertainty(AdaptiveSlidingObserver):
     id = "observer_uncertainty"
     title = "Sliding observer with r̈ feed-forward and new uncertainty vector (proposed)"
     equations = "4.14–4.21, 4.27–4.28, A4"
+    lyapunov_forms = ("patch", "closed_loop")  # 4.29 / a4.4 and 4.32 / a4.18
     proposed = True
     feedforward = True
     tracking_term = False
@@ -297,11 +215,10 @@ class ObserverUncertainty(AdaptiveSlidingObserver):
         rd, rdd = ref[1], ref[2]
         return g["sigma01"] * float(rd @ rd) + g["sigma11"] + g["sigma12"] * norm(tau) + norm(rdd)
 
-    def lyapunov(self, plant, t, q, v, z, ref, form: str = "patch") -> float:
+    def lyapunov(self, plant, t, q, v, z, ref, *, a=None, form=None) -> float:
         """V of 4.29/a4.4 (``form="patch"``) or 4.32/a4.18 (``form="closed_loop"``), with the
         plant's true M(q), x2 = q̇ (S = q̇ − q̇_r, x̃2 = x̂2 − q̇) and θ̃ = θ̂ − θ*, Γ = (Γ⁻¹)⁻¹."""
-        if form not in ("patch", "closed_loop"):
-            raise ValueError(f"form must be 'patch' or 'closed_loop', got {form!r}")
+        form = self._lyapunov_form(form)
         r, rd, _ = ref
         e = q - r
         S = v - (rd - self._lam * e)
@@ -447,6 +364,7 @@ class ObserverExtended(CanudasNonlinear):
     id = "observer_extended"
     title = "Extended nonlinear sliding observer (e² terms, sgn x̃2) aided controller (proposed)"
     equations = "4.50–4.55, A6"
+    lyapunov_forms = ("4.62",)
     proposed = True
     gain_specs = {
         **CanudasNonlinear.gain_specs,
@@ -542,9 +460,10 @@ class ObserverExtended(CanudasNonlinear):
         )
         return tau, zdot
 
-    def lyapunov(self, plant, t, q, v, z, ref) -> float:
+    def lyapunov(self, plant, t, q, v, z, ref, *, a=None, form=None) -> float:
         """V of 4.62 / a6.7 (4.78 / a7.1), with the plant's true M(q) and x2 = q̇:
         ½e1ᵀK1e1 + ½e2ᵀMe2 + ½x̃2ᵀMx̃2 + e1ᵀMe2, e1 = q − r, e2 = q̇ − ṙ, x̃2 = x̂2 − q̇."""
+        self._lyapunov_form(form)
         r, rd, _ = ref
         e1 = q - r
         e2 = v - rd

@@ -46,6 +46,7 @@ class Whitcomb(AdaptiveController):
         "eps0": Gain("scalar", doc="ε₀ of ε(e₁) = ε₀ / (1 + ‖e₁‖)"),
         "kg": Gain("param", doc="adaptation gain k_g (p×p diagonal)"),
     }
+    lyapunov_forms = ("3.11",)
 
     @classmethod
     def generic_gains(cls, robot):
@@ -69,7 +70,9 @@ class Whitcomb(AdaptiveController):
         zdot = self._kg * (W.T @ (e2 + eps * e1))
         return tau, zdot
 
-    def lyapunov(self, plant, t, q, v, z, ref):
+    def lyapunov(self, plant, t, q, v, z, ref, *, a=None, form=None):
+        """V of (3.11) with the plant's M(q) and θ̃ = θ̂ − θ*."""
+        self._lyapunov_form(form)
         r, rd, _ = ref
         e1 = r - q
         e2 = rd - v
