@@ -377,6 +377,55 @@ def test_compensator2_fails_with_table_IX_gains_read_as_lambda0_0045(vertical):
     assert _pct(res).max() < 5.0
 
 
+def _payload_arm_bounds() -> tuple[float, float]:
+    """M_M = max_q λ_M(M(q)) and C_M = max_q max_{‖x‖=1} ‖C(q, x)‖₂ of the bundled 2-DOF
+    payload arm in closed form, from the numbers of its URDF (no Pinocchio): a planar 2R arm
+    with link masses m_i at l_ci, inertias I_i about z, joint 2 at l1, the payload mp at l2 on
+    link 2, and rotor inertias J1, J2:
+
+        M(q2) = [[J1 + I1 + m1 l_c1² + d + (m2 + mp) l1² + 2β c2, d + β c2], [·, d + J2]],
+        d = I2 + m2 l_c2² + mp l2², β = l1 (m2 l_c2 + mp l2),
+        C(q, x) = β s2 [[−x2, −(x1 + x2)], [x1, 0]]   (the thesis's form 5.5).
+    """
+    import xml.etree.ElementTree as ET
+    from pathlib import Path
+
+    import thesis_ctl
+
+    root = ET.parse(Path(thesis_ctl.__file__).parent / "urdf" / "thesis_2dof_payload.urdf")
+    link = {el.get("name"): el.find("inertial") for el in root.findall("link")}
+    joint = {el.get("name"): el for el in root.findall("joint")}
+
+    def mass(name):
+        return float(link[name].find("mass").get("value"))
+
+    def com_x(name):
+        return float(link[name].find("origin").get("xyz").split()[0])
+
+    def izz(name):
+        return float(link[name].find("inertia").get("izz"))
+
+    def origin_x(name):
+        return float(joint[name].find("origin").get("xyz").split()[0])
+
+    rotor = [float(el.get("value")) for el in root.iter("{http://drake.mit.edu}rotor_inertia")]
+    m1, m2, mp = mass("link1"), mass("link2"), mass("payload")
+    lc1, lc2, l1, l2 = com_x("link1"), com_x("link2"), origin_x("joint2"), origin_x("payload_joint")
+    d = izz("link2") + m2 * lc2**2 + mp * l2**2
+    beta = l1 * (m2 * lc2 + mp * l2)
+    c2 = np.cos(np.linspace(-np.pi, np.pi, 3601))
+    m11 = rotor[0] + izz("link1") + m1 * lc1**2 + d + (m2 + mp) * l1**2 + 2 * beta * c2
+    m12, m22 = d + beta * c2, d + rotor[1]
+    tr, det = m11 + m22, m11 * m22 - m12**2
+    M_M = float(np.max(0.5 * (tr + np.sqrt(tr**2 - 4 * det))))
+    ang = np.linspace(0.0, np.pi, 100001)  # x = (cos, sin): N(x) = [[−x2, −(x1 + x2)], [x1, 0]]
+    x1, x2 = np.cos(ang), np.sin(ang)
+    fro2 = x2**2 + (x1 + x2) ** 2 + x1**2  # ‖N‖₂² = (‖N‖_F² + √(‖N‖_F⁴ − 4 det²)) / 2
+    detn = x1 * (x1 + x2)
+    C_M = abs(beta) * float(np.max(np.sqrt(0.5 * (fro2 + np.sqrt(fro2**2 - 4 * detn**2)))))
+    return M_M, C_M
+
+
 def test_condition_3_32_is_not_what_the_analysis_needs(payload, vertical):
     """(3.32), λ₀₁ < min[λ_m(K₂)/(3M_M + 2C_M), 4λ_m(K₂)/(λ_m(K₂) + λ_M(K₂))], with the arm's
     true bounds: Table III's case 1 violates it (λ₀₁ = 1.0), yet its V̇ quadratic part is
@@ -384,15 +433,17 @@ def test_condition_3_32_is_not_what_the_analysis_needs(payload, vertical):
     "ε₀ = 0.045" (as λ₀ = 0.045, or keeping Table III's λ₀ = 0.5, our default, errata C6), and
     which quadratic parts are indefinite depends on the reading: no reading makes all four
     negative definite with K₂ = diag[5, 1]."""
-    b = dynamics_bounds(payload)  # rows; scalar bounds from a dense q2 sweep:
+    M_M, C_M = _payload_arm_bounds()  # closed form from the URDF's numbers
+    # the same bounds from Pinocchio (CRBA, Coriolis matrix) on a q2 sweep
     qs = [np.array([0.0, a]) for a in np.linspace(-np.pi, np.pi, 361)]
-    M_M = max(np.linalg.eigvalsh(payload.M(q))[-1] for q in qs)
-    C_M = max(
+    assert max(np.linalg.eigvalsh(payload.M(q))[-1] for q in qs) == pytest.approx(M_M, rel=1e-9)
+    C_pin = max(
         np.linalg.norm(payload.C(q, np.array([np.cos(a), np.sin(a)])), 2)
         for q in qs[::6]
         for a in np.linspace(0, np.pi, 91)
     )
-    assert M_M == pytest.approx(12.2384, abs=1e-3) and C_M == pytest.approx(1.6609, abs=1e-3)
+    assert C_pin == pytest.approx(C_M, rel=1e-3)  # the coarser sweep, from below
+    b = dynamics_bounds(payload)  # rows
     assert np.all(b[:, 0] <= M_M + 1e-9)  # row bounds never exceed the matrix bound
 
     def rhs(law):
