@@ -3,7 +3,10 @@
 Both measure q only: the velocity comes from a sliding observer (x̂1, x̂2) with sgn(x̃1)
 switching, x̃1 = x̂1 − x1, x̃2 = x̂2 − x2 (x1 = q, x2 = q̇). On the sliding patch x̃1 = 0 the
 Filippov (equivalent) value of the switching term is Λ1 sgn(x̃1) = x̃2, which both designs use.
-The right-hand sides are discontinuous: integrate with a fixed step (or set ``boundary_layer``).
+The right-hand sides are discontinuous: integrate with a fixed step. ``boundary_layer`` > 0
+replaces every sgn by sat, which makes [8]'s law continuous but not [10]'s: its v = −φΛ1s/‖Λ1s‖
+takes a unit vector, which still jumps (by φ) where Λ1s passes through 0
+(``tests/test_controllers.py::test_smooth_flag_says_whether_the_law_is_continuous``).
 """
 
 from __future__ import annotations

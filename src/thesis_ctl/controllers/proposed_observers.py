@@ -20,7 +20,9 @@ Lyapunov analyses of A4–A7 do and do not show, is in ``docs/thesis-errata.md``
 (C14–C17).
 
 The right-hand sides are discontinuous (sgn): integrate with a fixed step, or set the
-``boundary_layer`` gain (sat(x/w) for every sgn(x); with it ``solve_ivp`` is allowed).
+``boundary_layer`` gain (sat(x/w) for every sgn(x)). That makes the last two continuous, not the
+first two: their v = −ρΛ1s/‖Λ1s‖ is a unit vector, which still jumps (by ρ) where Λ1s passes
+through 0, so a boundary layer does not make them fit for ``solve_ivp``.
 """
 
 from __future__ import annotations
