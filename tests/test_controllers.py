@@ -392,7 +392,6 @@ def test_the_example_of_writing_a_law_runs(arms):
     import re
     from pathlib import Path
 
-
     doc = (Path(__file__).parents[1] / "docs" / "writing-a-law.md").read_text()
     blocks = re.findall(r"```python\n(.*?)```", doc, flags=re.S)
     assert len(blocks) == 2 and "@register" in blocks[0]
