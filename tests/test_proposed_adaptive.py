@@ -54,10 +54,12 @@ def generic_arms():
 
 
 def _series(law, plant, res, fn="lyapunov", **kw):
+    """One Lyapunov helper along a run (every helper takes the plant's q̈ as ``a``)."""
     out = []
     for k in range(len(res.t)):
         ref = (res.r[k], res.rd[k], res.rdd[k])
-        out.append(getattr(law, fn)(plant, res.t[k], res.q[k], res.v[k], res.z[k], ref, **kw))
+        f = getattr(law, fn)
+        out.append(f(plant, res.t[k], res.q[k], res.v[k], res.z[k], ref, a=res.a[k], **kw))
     return np.array(out)
 
 
@@ -254,20 +256,7 @@ def test_accel_printed_V_increases_because_theta_terms_do_not_cancel(arm3):
     res = simulate(arm3, law, thesis_reference("DEF"), duration=2.0, theta0="half")
     V = _series(law, arm3, res)
     assert _rise(res.t, V) > 0.1
-    parts = np.array(
-        [
-            law.lyapunov_rate_parts(
-                arm3,
-                res.t[k],
-                res.q[k],
-                res.v[k],
-                res.z[k],
-                (res.r[k], res.rd[k], res.rdd[k]),
-                a=res.a[k],
-            )
-            for k in range(len(res.t))
-        ]
-    )
+    parts = _series(law, arm3, res, fn="lyapunov_rate_parts")
     dV = np.gradient(V, res.t)
     ok = _away_from(res.t, ())
     total = parts.sum(axis=1)
@@ -290,20 +279,7 @@ def test_accel_exact_variant_rate_of_3_11_matches_finite_differences(arm3):
     law = AccelFeedback(arm3, adaptation="exact")
     res = simulate(arm3, law, thesis_reference("DEF"), duration=0.5, theta0="half")
     V = _series(law, arm3, res)
-    rate = np.array(
-        [
-            law.lyapunov_rate(
-                arm3,
-                res.t[k],
-                res.q[k],
-                res.v[k],
-                res.z[k],
-                (res.r[k], res.rd[k], res.rdd[k]),
-                a=res.a[k],
-            )
-            for k in range(len(res.t))
-        ]
-    )
+    rate = _series(law, arm3, res, fn="lyapunov_rate")
     ok = _away_from(res.t, ())
     dV = np.gradient(V, res.t)
     assert np.abs(dV[ok] - rate[ok]).max() < 1e-2 * np.abs(rate[ok]).max()
