@@ -16,7 +16,6 @@ import pytest
 from thesis_ctl import load_robot, simulate
 from thesis_ctl.controllers import Measurement, make
 from thesis_ctl.controllers.proposed_adaptive import (
-    PRINTED_GAINS,
     AccelFeedback,
     dynamics_bounds,
     estimated_mass_matrix,
@@ -55,10 +54,12 @@ def generic_arms():
 
 
 def _series(law, plant, res, fn="lyapunov", **kw):
+    """One Lyapunov helper along a run (every helper takes the plant's q̈ as ``a``)."""
     out = []
     for k in range(len(res.t)):
         ref = (res.r[k], res.rd[k], res.rdd[k])
-        out.append(getattr(law, fn)(plant, res.t[k], res.q[k], res.v[k], res.z[k], ref, **kw))
+        f = getattr(law, fn)
+        out.append(f(plant, res.t[k], res.q[k], res.v[k], res.z[k], ref, a=res.a[k], **kw))
     return np.array(out)
 
 
@@ -89,26 +90,11 @@ def _pct(res):
 
 # ------------------------------------------------------------------------------ defaults
 def test_printed_gains_are_the_defaults_on_the_thesis_arms():
-    from thesis_ctl.loading import bundled_robots
-
-    bundled = bundled_robots()
-    for (law_id, arm), printed in PRINTED_GAINS.items():
-        for name in (arm, arm + "_exact"):
-            if name not in bundled:
-                continue
-            law = make(law_id, load_robot(name))
-            for gain, value in printed.items():
-                got = law.gains[gain]
-                if isinstance(got, np.ndarray):
-                    np.testing.assert_array_equal(
-                        np.diag(got), np.broadcast_to(value, (got.shape[0],))
-                    )
-                else:
-                    assert got == value, (law_id, name, gain)
+    """Values typed from Tables II and IV (the table-wide check is in test_controllers.py)."""
     law = make("accel", load_robot("thesis_3dof"))
-    np.testing.assert_array_equal(np.diag(law.gains["K3"]), [0.001, 0.06, 0.001])
+    np.testing.assert_array_equal(law.gains["K3"], [0.001, 0.06, 0.001])
     law = make("bounded", load_robot("thesis_2dof_payload"))
-    assert (law.gains["M_M"][0, 0], law.gains["C_M"][0, 0], law.gains["kg"][0, 0]) == (20, 5, 12)
+    assert (law.gains["M_M"][0], law.gains["C_M"][0], law.gains["kg"][0]) == (20, 5, 12)
 
 
 def test_listed_with_their_equations(capsys):
@@ -207,7 +193,7 @@ def test_accel_resolved_acceleration_and_error_equation(arm3):
     """(M + K3)q̈ = τ₀ − h with τ₀ = τ(q̈ = 0); the error equation (3.8) with W(q, q̇, ṙ, q̈)."""
     law = make("accel", arm3)
     res = simulate(arm3, law, thesis_reference("DEF"), duration=0.2, theta0="half")
-    K3 = law.gains["K3"]
+    K3 = np.diag(law.gains["K3"])
     ts = law.theta_star(arm3)
     for k in range(0, len(res.t), 37):
         q, v, a, z = res.q[k], res.v[k], res.a[k], res.z[k]
@@ -222,7 +208,7 @@ def test_accel_resolved_acceleration_and_error_equation(arm3):
         Wa, _ = law.param.regress(q, v, ref[1], a)
         Mh = estimated_mass_matrix(law.param, q, z)
         lhs = (Mh + K3) @ (ref[2] - a)
-        rhs = -(arm3.C(q, v) @ e2 + law.gains["K1"] @ e1 + law.gains["K2"] @ e2 + Wa @ (z - ts))
+        rhs = -(arm3.C(q, v) @ e2 + law.gains["K1"] * e1 + law.gains["K2"] * e2 + Wa @ (z - ts))
         np.testing.assert_allclose(lhs, rhs, rtol=1e-9, atol=1e-8)
 
 
@@ -234,11 +220,14 @@ def test_p_matrix_against_a_direct_inverse(arm3):
         q, _, _ = arm3.random_state(rng)
         M = arm3.M(q)  # independent route (CRBA) to M̂ at θ̂ = θ*
         P = law.p_matrix(q, ts)
-        np.testing.assert_allclose(P, M @ np.linalg.inv(M + law.gains["K3"]), rtol=1e-10)
+        np.testing.assert_allclose(P, M @ np.linalg.inv(M + np.diag(law.gains["K3"])), rtol=1e-10)
         th = ts * rng.uniform(0.2, 1.5, ts.size)
         Mh = estimated_mass_matrix(law.param, q, th)
         np.testing.assert_allclose(
-            law.p_matrix(q, th), Mh @ np.linalg.inv(Mh + law.gains["K3"]), rtol=1e-9, atol=1e-12
+            law.p_matrix(q, th),
+            Mh @ np.linalg.inv(Mh + np.diag(law.gains["K3"])),
+            rtol=1e-9,
+            atol=1e-12,
         )
 
 
@@ -267,20 +256,7 @@ def test_accel_printed_V_increases_because_theta_terms_do_not_cancel(arm3):
     res = simulate(arm3, law, thesis_reference("DEF"), duration=2.0, theta0="half")
     V = _series(law, arm3, res)
     assert _rise(res.t, V) > 0.1
-    parts = np.array(
-        [
-            law.lyapunov_rate(
-                arm3,
-                res.t[k],
-                res.q[k],
-                res.v[k],
-                res.z[k],
-                (res.r[k], res.rd[k], res.rdd[k]),
-                res.a[k],
-            )
-            for k in range(len(res.t))
-        ]
-    )
+    parts = _series(law, arm3, res, fn="lyapunov_rate_parts")
     dV = np.gradient(V, res.t)
     ok = _away_from(res.t, ())
     total = parts.sum(axis=1)
@@ -293,8 +269,26 @@ def test_accel_printed_V_increases_because_theta_terms_do_not_cancel(arm3):
 def test_accel_exact_variant_augmented_V_never_increases(arm3):
     law = AccelFeedback(arm3, adaptation="exact")
     res = simulate(arm3, law, thesis_reference("ABC"), duration=2.0, theta0="zero")
-    Va = _series(law, arm3, res, inertia="augmented")
+    Va = _series(law, arm3, res, form="augmented")
     assert _rise(res.t, Va) < 1e-9
+
+
+def test_accel_exact_variant_rate_of_3_11_matches_finite_differences(arm3):
+    """V̇ of (3.11) with the plant's M along the exact adaptation: the formula of
+    lyapunov_rate_parts against np.gradient of V."""
+    law = AccelFeedback(arm3, adaptation="exact")
+    res = simulate(arm3, law, thesis_reference("DEF"), duration=0.5, theta0="half")
+    V = _series(law, arm3, res)
+    rate = _series(law, arm3, res, fn="lyapunov_rate")
+    ok = _away_from(res.t, ())
+    dV = np.gradient(V, res.t)
+    assert np.abs(dV[ok] - rate[ok]).max() < 1e-2 * np.abs(rate[ok]).max()
+    with pytest.raises(ValueError, match="q̈"):
+        law.lyapunov_rate(
+            arm3, 0.0, res.q[0], res.v[0], res.z[0], (res.r[0], res.rd[0], res.rdd[0])
+        )
+    with pytest.raises(ValueError, match="form"):
+        law.lyapunov(arm3, 0.0, res.q[0], res.v[0], res.z[0], (res.r[0],) * 3, form="inertia")
 
 
 @pytest.mark.parametrize("law_id", ["compensator1", "compensator3", "bounded"])
@@ -359,6 +353,55 @@ def test_compensator2_fails_with_table_IX_gains_read_as_lambda0_0045(vertical):
     assert _pct(res).max() < 5.0
 
 
+def _payload_arm_bounds() -> tuple[float, float]:
+    """M_M = max_q λ_M(M(q)) and C_M = max_q max_{‖x‖=1} ‖C(q, x)‖₂ of the bundled 2-DOF
+    payload arm in closed form, from the numbers of its URDF (no Pinocchio): a planar 2R arm
+    with link masses m_i at l_ci, inertias I_i about z, joint 2 at l1, the payload mp at l2 on
+    link 2, and rotor inertias J1, J2:
+
+        M(q2) = [[J1 + I1 + m1 l_c1² + d + (m2 + mp) l1² + 2β c2, d + β c2], [·, d + J2]],
+        d = I2 + m2 l_c2² + mp l2², β = l1 (m2 l_c2 + mp l2),
+        C(q, x) = β s2 [[−x2, −(x1 + x2)], [x1, 0]]   (the thesis's form 5.5).
+    """
+    import xml.etree.ElementTree as ET
+    from pathlib import Path
+
+    import thesis_ctl
+
+    root = ET.parse(Path(thesis_ctl.__file__).parent / "urdf" / "thesis_2dof_payload.urdf")
+    link = {el.get("name"): el.find("inertial") for el in root.findall("link")}
+    joint = {el.get("name"): el for el in root.findall("joint")}
+
+    def mass(name):
+        return float(link[name].find("mass").get("value"))
+
+    def com_x(name):
+        return float(link[name].find("origin").get("xyz").split()[0])
+
+    def izz(name):
+        return float(link[name].find("inertia").get("izz"))
+
+    def origin_x(name):
+        return float(joint[name].find("origin").get("xyz").split()[0])
+
+    rotor = [float(el.get("value")) for el in root.iter("{http://drake.mit.edu}rotor_inertia")]
+    m1, m2, mp = mass("link1"), mass("link2"), mass("payload")
+    lc1, lc2, l1, l2 = com_x("link1"), com_x("link2"), origin_x("joint2"), origin_x("payload_joint")
+    d = izz("link2") + m2 * lc2**2 + mp * l2**2
+    beta = l1 * (m2 * lc2 + mp * l2)
+    c2 = np.cos(np.linspace(-np.pi, np.pi, 3601))
+    m11 = rotor[0] + izz("link1") + m1 * lc1**2 + d + (m2 + mp) * l1**2 + 2 * beta * c2
+    m12, m22 = d + beta * c2, d + rotor[1]
+    tr, det = m11 + m22, m11 * m22 - m12**2
+    M_M = float(np.max(0.5 * (tr + np.sqrt(tr**2 - 4 * det))))
+    ang = np.linspace(0.0, np.pi, 100001)  # x = (cos, sin): N(x) = [[−x2, −(x1 + x2)], [x1, 0]]
+    x1, x2 = np.cos(ang), np.sin(ang)
+    fro2 = x2**2 + (x1 + x2) ** 2 + x1**2  # ‖N‖₂² = (‖N‖_F² + √(‖N‖_F⁴ − 4 det²)) / 2
+    detn = x1 * (x1 + x2)
+    C_M = abs(beta) * float(np.max(np.sqrt(0.5 * (fro2 + np.sqrt(fro2**2 - 4 * detn**2)))))
+    return M_M, C_M
+
+
 def test_condition_3_32_is_not_what_the_analysis_needs(payload, vertical):
     """(3.32), λ₀₁ < min[λ_m(K₂)/(3M_M + 2C_M), 4λ_m(K₂)/(λ_m(K₂) + λ_M(K₂))], with the arm's
     true bounds: Table III's case 1 violates it (λ₀₁ = 1.0), yet its V̇ quadratic part is
@@ -366,19 +409,21 @@ def test_condition_3_32_is_not_what_the_analysis_needs(payload, vertical):
     "ε₀ = 0.045" (as λ₀ = 0.045, or keeping Table III's λ₀ = 0.5, our default, errata C6), and
     which quadratic parts are indefinite depends on the reading: no reading makes all four
     negative definite with K₂ = diag[5, 1]."""
-    b = dynamics_bounds(payload)  # rows; scalar bounds from a dense q2 sweep:
+    M_M, C_M = _payload_arm_bounds()  # closed form from the URDF's numbers
+    # the same bounds from Pinocchio (CRBA, Coriolis matrix) on a q2 sweep
     qs = [np.array([0.0, a]) for a in np.linspace(-np.pi, np.pi, 361)]
-    M_M = max(np.linalg.eigvalsh(payload.M(q))[-1] for q in qs)
-    C_M = max(
+    assert max(np.linalg.eigvalsh(payload.M(q))[-1] for q in qs) == pytest.approx(M_M, rel=1e-9)
+    C_pin = max(
         np.linalg.norm(payload.C(q, np.array([np.cos(a), np.sin(a)])), 2)
         for q in qs[::6]
         for a in np.linspace(0, np.pi, 91)
     )
-    assert M_M == pytest.approx(12.2384, abs=1e-3) and C_M == pytest.approx(1.6609, abs=1e-3)
+    assert C_pin == pytest.approx(C_M, rel=1e-3)  # the coarser sweep, from below
+    b = dynamics_bounds(payload)  # rows
     assert np.all(b[:, 0] <= M_M + 1e-9)  # row bounds never exceed the matrix bound
 
     def rhs(law):
-        k2 = np.diag(law.gains["K2"])
+        k2 = law.gains["K2"]
         return min(k2.min() / (3 * M_M + 2 * C_M), 4 * k2.min() / (k2.min() + k2.max()))
 
     c1 = make("compensator1", payload)

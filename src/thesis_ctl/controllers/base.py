@@ -25,7 +25,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from thesis_ctl.errors import GainError
+from thesis_ctl.errors import ConfigError, GainError
 from thesis_ctl.robot import Robot
 
 __all__ = [
@@ -75,9 +75,12 @@ class Gain:
     Attributes
     ----------
     kind
-        ``"scalar"`` (a number), ``"diag"`` (n×n diagonal: scalar, n numbers or a diagonal
-        matrix), ``"matrix"`` (n×n symmetric: also accepts the ``diag`` forms), ``"param"``
-        (p×p over the law's parameter vector: scalar or p numbers, stored as a diagonal).
+        ``"scalar"`` (a number, stored as a float); ``"diag"`` (an n×n diagonal matrix, given
+        as a scalar, n numbers or a diagonal matrix, **stored as its diagonal**, shape (n,));
+        ``"param"`` (a p×p diagonal over the law's parameter vector, given as a scalar, p
+        numbers or a diagonal matrix, stored as its diagonal, shape (p,)); ``"matrix"`` (n×n
+        symmetric, also given in the ``diag`` forms, stored as an n×n matrix). Stored arrays
+        are read-only; a diagonal gain K acts on a vector x as ``K * x``.
     sign
         ``"positive"`` (> 0, or positive definite), ``"nonnegative"`` or ``"any"``.
     doc
@@ -160,10 +163,10 @@ class Controller(ABC):
     @classmethod
     def default_gains(cls, robot: Robot) -> dict[str, Any]:
         """Default gains for ``robot``: the thesis's printed gains on its own arm (looked up in
-        :mod:`thesis_ctl.controllers.defaults`), else :meth:`generic_gains`."""
-        from thesis_ctl.controllers.defaults import thesis_gains
+        :data:`thesis_ctl.controllers.defaults.PRINTED_GAINS`), else :meth:`generic_gains`."""
+        from thesis_ctl.controllers.defaults import printed_gains
 
-        printed = thesis_gains(cls.gains_id or cls.id, robot.thesis_arm) if robot.thesis_arm else {}
+        printed = printed_gains(cls.gains_id or cls.id, robot.thesis_arm)
         return printed if printed else cls.generic_gains(robot)
 
     @classmethod
@@ -207,12 +210,78 @@ class Controller(ABC):
         """The true parameter vector of ``plant`` in this law's parameterization."""
         raise NotImplementedError(f"{self.id} has no parameter estimate")
 
+    # -------------------------------------------------------------- Lyapunov analysis
+    #: the Lyapunov functions the law states, by name (an equation number, or a name the law's
+    #: docstring explains); the first is the default ``form``. Empty: it states none.
+    lyapunov_forms: ClassVar[tuple[str, ...]] = ()
+
     def lyapunov(
-        self, plant: Robot, t: float, q: np.ndarray, v: np.ndarray, z: np.ndarray, ref: Reference3
+        self,
+        plant: Robot,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray,
+        z: np.ndarray,
+        ref: Reference3,
+        *,
+        a: np.ndarray | None = None,
+        form: str | None = None,
     ) -> float:
-        """The thesis's Lyapunov function of this closed loop, evaluated with the plant's true
-        M and θ* (for tests and analysis; not used by the law)."""
+        """The thesis's Lyapunov function V of this closed loop at one instant.
+
+        All three analysis helpers — :meth:`lyapunov`, :meth:`lyapunov_rate` and a law's
+        ``lyapunov_bound`` (an upper bound on V̇, where only a bound is derived) — take the same
+        arguments and return one float. They are for tests and analysis; the law never calls
+        them.
+
+        Parameters
+        ----------
+        plant
+            The true arm: V is evaluated with its M(q) and its θ* (:meth:`theta_star`).
+        t, q, v, z, ref
+            Time, the plant's true q and q̇, the law's state z and the reference (r, ṙ, r̈),
+            e.g. one recorded sample of a :class:`~thesis_ctl.result.SimulationResult`.
+        a
+            The plant's q̈ at that instant: needed only by the rate of a law that measures q̈
+            (ignored otherwise).
+        form
+            Which of :attr:`lyapunov_forms` (default: the first).
+
+        Raises
+        ------
+        NotImplementedError
+            If the law states no such function; :class:`~thesis_ctl.errors.ConfigError` for a
+            form it does not know or a missing ``a``.
+        """
         raise NotImplementedError(f"{self.id} states no Lyapunov function")
+
+    def lyapunov_rate(
+        self,
+        plant: Robot,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray,
+        z: np.ndarray,
+        ref: Reference3,
+        *,
+        a: np.ndarray | None = None,
+        form: str | None = None,
+    ) -> float:
+        """V̇ along the closed loop, from the formula the law's docstring derives (arguments as
+        :meth:`lyapunov`); compare with finite differences of :meth:`lyapunov`."""
+        raise NotImplementedError(f"{self.id} derives no closed-form V̇")
+
+    def _lyapunov_form(self, form: str | None, allowed: tuple[str, ...] | None = None) -> str:
+        """``form`` checked against ``allowed`` (default :attr:`lyapunov_forms`); None → the
+        first."""
+        allowed = self.lyapunov_forms if allowed is None else allowed
+        if form is None:
+            return allowed[0]
+        if form not in allowed:
+            raise ConfigError(
+                f"{self.id}: unknown Lyapunov form {form!r}; known: {', '.join(allowed)}"
+            )
+        return form
 
     # -------------------------------------------------------------- state layout
     @property
@@ -243,7 +312,8 @@ class Controller(ABC):
     # -------------------------------------------------------------- description
     @classmethod
     def describe(cls) -> dict[str, Any]:
-        """id, title, equations, measures, smooth, adaptive, proposed, gains (with docs)."""
+        """id, title, equations, measures, smooth, adaptive, proposed, recommended_dt,
+        lyapunov_forms, gains (with docs)."""
         return {
             "id": cls.id,
             "title": cls.title,
@@ -253,6 +323,7 @@ class Controller(ABC):
             "adaptive": cls.adaptive,
             "proposed": cls.proposed,
             "recommended_dt": cls.recommended_dt,
+            "lyapunov_forms": list(cls.lyapunov_forms),
             "gains": {k: g.doc for k, g in cls.gain_specs.items()},
         }
 
@@ -281,15 +352,25 @@ class Controller(ABC):
             if arr.shape != (size,):
                 raise GainError(law, name, f"needs {size} diagonal entries, got {arr.shape[0]}")
             _check_sign(law, name, spec.sign, arr)
-            return np.diag(arr)
+            return _frozen(np.diag(arr) if spec.kind == "matrix" else arr.copy())
         if arr.shape != (size, size):
             raise GainError(law, name, f"must be {size}×{size}, got shape {arr.shape}")
-        if spec.kind in ("diag", "param") and np.any(arr != np.diag(np.diag(arr))):
-            raise GainError(law, name, "must be diagonal")
+        if spec.kind in ("diag", "param"):
+            if np.any(arr != np.diag(np.diag(arr))):
+                raise GainError(law, name, "must be diagonal")
+            diagonal = np.diag(arr).copy()
+            _check_sign(law, name, spec.sign, diagonal)
+            return _frozen(diagonal)
         if not np.allclose(arr, arr.T, rtol=0, atol=1e-12 * max(1.0, np.abs(arr).max())):
             raise GainError(law, name, "must be symmetric")
         _check_sign(law, name, spec.sign, np.linalg.eigvalsh(arr), matrix=True)
-        return arr
+        return _frozen(arr.copy())
+
+
+def _frozen(arr: np.ndarray) -> np.ndarray:
+    """``arr`` made read-only: a law's stored gains cannot be changed behind its back."""
+    arr.flags.writeable = False
+    return arr
 
 
 def _check_sign(law: str, name: str, sign: str, values: np.ndarray, matrix: bool = False) -> None:

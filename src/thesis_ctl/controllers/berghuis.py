@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from thesis_ctl.controllers.adaptive import AdaptiveController, generic_pd
 from thesis_ctl.controllers.base import Gain, norm
 
@@ -48,6 +46,7 @@ class Berghuis(AdaptiveController):
         "lambda0": Gain("scalar", doc="λ₀ of λ = λ₀ / (1 + ‖e‖)"),
         "kg": Gain("param", doc="adaptation gain k_g (p×p diagonal)"),
     }
+    lyapunov_forms = ("3.37",)  # [7]'s V, the form of 3.37
 
     @classmethod
     def generic_gains(cls, robot):
@@ -55,9 +54,9 @@ class Berghuis(AdaptiveController):
         return {"K1": kp, "K2": kd, "lambda0": 0.5, "kg": 1.0}
 
     def setup(self):
-        self._k1 = np.diag(self.gains["K1"]).copy()
-        self._k2 = np.diag(self.gains["K2"]).copy()
-        self._kg = np.diag(self.gains["kg"]).copy()
+        self._k1 = self.gains["K1"]
+        self._k2 = self.gains["K2"]
+        self._kg = self.gains["kg"]
         self._lam0 = self.gains["lambda0"]
 
     def calc(self, t, z, meas, ref):
@@ -71,7 +70,9 @@ class Berghuis(AdaptiveController):
         zdot = -self._kg * (W.T @ (ed + lam * e))
         return tau, zdot
 
-    def lyapunov(self, plant, t, q, v, z, ref):
+    def lyapunov(self, plant, t, q, v, z, ref, *, a=None, form=None):
+        """V = ½SᵀM(q)S + ½eᵀK₁e + ½θ̃ᵀk_g⁻¹θ̃ with the plant's M(q) and θ*."""
+        self._lyapunov_form(form)
         r, rd, _ = ref
         e = q - r
         ed = v - rd

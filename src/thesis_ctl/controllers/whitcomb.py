@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from thesis_ctl.controllers.adaptive import AdaptiveController, generic_pd
 from thesis_ctl.controllers.base import Gain, norm
 
@@ -48,6 +46,7 @@ class Whitcomb(AdaptiveController):
         "eps0": Gain("scalar", doc="ε₀ of ε(e₁) = ε₀ / (1 + ‖e₁‖)"),
         "kg": Gain("param", doc="adaptation gain k_g (p×p diagonal)"),
     }
+    lyapunov_forms = ("3.11",)
 
     @classmethod
     def generic_gains(cls, robot):
@@ -55,9 +54,9 @@ class Whitcomb(AdaptiveController):
         return {"K1": kp, "K2": kd, "eps0": 0.1, "kg": 1.0}
 
     def setup(self):
-        self._k1 = np.diag(self.gains["K1"]).copy()
-        self._k2 = np.diag(self.gains["K2"]).copy()
-        self._kg = np.diag(self.gains["kg"]).copy()
+        self._k1 = self.gains["K1"]
+        self._k2 = self.gains["K2"]
+        self._kg = self.gains["kg"]
         self._eps0 = self.gains["eps0"]
 
     def calc(self, t, z, meas, ref):
@@ -71,7 +70,9 @@ class Whitcomb(AdaptiveController):
         zdot = self._kg * (W.T @ (e2 + eps * e1))
         return tau, zdot
 
-    def lyapunov(self, plant, t, q, v, z, ref):
+    def lyapunov(self, plant, t, q, v, z, ref, *, a=None, form=None):
+        """V of (3.11) with the plant's M(q) and θ̃ = θ̂ − θ*."""
+        self._lyapunov_form(form)
         r, rd, _ = ref
         e1 = r - q
         e2 = rd - v
