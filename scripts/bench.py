@@ -326,8 +326,8 @@ def main(argv=None) -> int:
                 res = run(plant, controller, reference, duration, dt)
                 elapsed = time.perf_counter() - t0
                 steps = max(len(res.t) - 1, 1)
-                if res.diverged:
-                    diverged = res.meta["divergence"]
+                if res.divergence is not None:
+                    diverged = res.divergence.to_dict()
                 us = elapsed / steps * 1e6
                 floor_us = time_replay(
                     replay, repeats=max(200, min(2000, 20000 // max(len(replay), 1)))

@@ -168,7 +168,7 @@ def test_divergence_can_return_the_partial_result(vertical):
         dt=1e-3,
         raise_on_divergence=False,
     )
-    assert res.diverged and res.meta["divergence"]["cause"].startswith("non-finite")
+    assert res.diverged and res.divergence.cause.startswith("non-finite")
 
 
 def test_indefinite_plant_mass_matrix_is_caught(vertical):

@@ -198,8 +198,8 @@ def cmd_run(args) -> int:
         "metrics": metrics,
         "diverged": result.diverged,
     }
-    if result.diverged:
-        payload["divergence"] = result.meta["divergence"]
+    if result.divergence is not None:
+        payload["divergence"] = result.divergence.to_dict()
     if out is not None:
         from thesis_ctl.plots import save_result_figures
         from thesis_ctl.result import atomic_write_text
@@ -215,9 +215,9 @@ def cmd_run(args) -> int:
         f"{controller.id} on {plant.name}, reference {reference.name}, "
         f"{result.meta['duration']:g} s, {result.meta['method']} dt = {result.meta['dt']:g} s"
     )
-    if result.diverged:
-        d = result.meta["divergence"]
-        print(f"DIVERGED at t = {d['t']:.4g} s: {d['cause']} (metrics up to there)")
+    if result.divergence is not None:
+        d = result.divergence
+        print(f"DIVERGED at t = {d.t:.4g} s: {d.cause} (metrics up to there)")
     header = ["metric"] + [f"joint {i + 1}" for i in range(plant.n)]
     rows = [[label] + [f"{x:.4g}" for x in vals] for label, vals in metric_table_rows(metrics)]
     print(_format_table(header, rows))

@@ -178,7 +178,7 @@ def run_one(spec: RunSpec) -> RunOutcome:
             None,
             path,
             time.perf_counter() - t0,
-            res.meta.get("divergence"),
+            None if res.divergence is None else res.divergence.to_dict(),
         )
     except Exception as exc:  # a failed run is an outcome, not a crash of the batch
         msg = f"{type(exc).__name__}: {exc}"

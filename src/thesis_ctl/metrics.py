@@ -73,15 +73,13 @@ def thesis_metrics(result: SimulationResult, *, t_from: float = 0.0) -> dict[str
         "max_torque": [float(x) for x in np.abs(tau).max(axis=0)],
         "rms_torque": [float(x) for x in np.sqrt(np.mean(tau**2, axis=0))],
     }
-    if result.has_state("x1_hat"):
-        x1t = result.state("x1_hat")[sel] - result.q[sel]
-        out["observation_error_pct"] = _pct(x1t, r)
-    if result.has_state("x2_hat"):
-        x2t = result.state("x2_hat")[sel] - result.v[sel]
-        out["velocity_observation_error"] = [float(x) for x in np.abs(x2t).max(axis=0)]
-    theta_star = result.meta.get("theta_star")
-    if result.has_state("theta_hat") and theta_star is not None:
-        ts = np.asarray(theta_star, dtype=float)
+    x1t, x2t = result.x1_tilde, result.x2_tilde
+    if x1t is not None:
+        out["observation_error_pct"] = _pct(x1t[sel], r)
+    if x2t is not None:
+        out["velocity_observation_error"] = [float(x) for x in np.abs(x2t[sel]).max(axis=0)]
+    if result.has_state("theta_hat") and result.theta_star is not None:
+        ts = np.asarray(result.theta_star, dtype=float)
         th = result.state("theta_hat")[-1]
         nrm = float(np.linalg.norm(ts))
         out["parameter_error"] = (

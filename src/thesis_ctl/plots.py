@@ -57,12 +57,6 @@ def _per_joint(title: str, t, ys: Mapping[str, np.ndarray], ylabel: str, n: int)
     return fig
 
 
-def _pct(x: np.ndarray, r: np.ndarray) -> np.ndarray:
-    den = np.abs(r).max(axis=0)
-    den = np.where(den > 0, den, 1.0)
-    return 100.0 * x / den
-
-
 def save_result_figures(result: SimulationResult, out_dir: str | os.PathLike) -> list[Path]:
     """Write the thesis-style figures of one run into ``out_dir``; returns the paths."""
     out = Path(out_dir)
@@ -72,7 +66,7 @@ def save_result_figures(result: SimulationResult, out_dir: str | os.PathLike) ->
             _per_joint(
                 f"Tracking error as percent of max. input — {name}",
                 result.t,
-                {"e": _pct(result.e, result.r)},
+                {"e": result.e_pct},
                 "e (%)",
                 result.n,
             ),
@@ -85,15 +79,14 @@ def save_result_figures(result: SimulationResult, out_dir: str | os.PathLike) ->
             out / "velocity_error.png",
         ),
     ]
-    if result.has_state("x1_hat") and result.has_state("x2_hat"):
-        x1t = result.state("x1_hat") - result.q
-        x2t = result.state("x2_hat") - result.v
+    x1t_pct, x2t = result.x1_tilde_pct, result.x2_tilde
+    if x1t_pct is not None and x2t is not None:
         paths.append(
             _save(
                 _per_joint(
                     f"Observation error (position) — {name}",
                     result.t,
-                    {"x̃1": _pct(x1t, result.r)},
+                    {"x̃1": x1t_pct},
                     "x̃1 (%)",
                     result.n,
                 ),
@@ -122,7 +115,7 @@ def _parameters_figure(result: SimulationResult, name: str):
     th = result.state("theta_hat")
     a, b = result.state_slices["theta_hat"]
     labels = result.state_labels[a:b]
-    star = result.meta.get("theta_star")
+    star = result.theta_star
     p = th.shape[1]
     shown = min(p, 12)
     cols = 3 if shown > 4 else 1
@@ -159,11 +152,11 @@ def overlay_figure(
     ys = {}
     for label, res in results.items():
         if quantity == "e_pct":
-            ys[label] = _pct(res.e, res.r)
+            ys[label] = res.e_pct
         elif quantity == "ed":
             ys[label] = res.ed
-        elif quantity == "x2_tilde" and res.has_state("x2_hat"):
-            ys[label] = res.state("x2_hat") - res.v
+        elif quantity == "x2_tilde" and res.x2_tilde is not None:
+            ys[label] = res.x2_tilde
         elif quantity == "payload" and res.has_state("theta_hat"):
             ys[label] = res.state("theta_hat")
     if not ys:

@@ -548,7 +548,7 @@ def _payload_figure(runs, path: Path) -> None:
         if not idx:
             continue
         ax.plot(res.t, res.state("theta_hat")[:, idx[0]], lw=1.0, label=label)
-        star = res.meta.get("theta_star")
+        star = res.theta_star
         if star is not None:
             truth = float(star[idx[0]])
     if truth is not None:

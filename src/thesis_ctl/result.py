@@ -1,4 +1,12 @@
-"""SimulationResult: the recorded signals of one run, by name, with save/load and a DataFrame."""
+"""SimulationResult: the recorded signals of one run, by name, with save/load and a DataFrame.
+
+Like python-control's ``TimeResponseData`` (``success``, ``message``), the outcome of the run is
+a typed field: ``result.divergence`` is ``None`` for a run that finished, else a
+:class:`Divergence` (time and cause), and ``result.diverged`` says which. The signals the
+metrics and plots need (e, ė, e in percent of max. input, the observation errors x̃1, x̃2) are
+properties computed from the recorded ones; ``meta`` holds provenance only (robot, law, gains,
+integrator, measurement model, wall time).
+"""
 
 from __future__ import annotations
 
@@ -11,9 +19,29 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SimulationResult", "atomic_write_bytes", "atomic_write_text"]
+__all__ = ["Divergence", "SimulationResult", "atomic_write_bytes", "atomic_write_text"]
 
 _ARRAYS = ("t", "q", "v", "a", "r", "rd", "rdd", "tau", "q_meas", "v_meas", "z", "tau_d")
+_FORMAT = "thesis_ctl.SimulationResult/2"
+
+
+@dataclass(frozen=True)
+class Divergence:
+    """Why and when a run stopped early.
+
+    Attributes
+    ----------
+    t : float
+        Time at which the divergence was detected, s.
+    cause : str
+        What went out of bounds (e.g. ``"non-finite state (entries [0])"``).
+    """
+
+    t: float
+    cause: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"t": float(self.t), "cause": self.cause}
 
 
 @dataclass
@@ -32,8 +60,12 @@ class SimulationResult:
     z : (N, nz) controller state
     state_labels : list of str, one per column of z
     state_slices : {block: (start, stop)}
-    meta : dict — robot, controller, gains, integrator, dt, duration, θ̂(0), measurement model,
-        θ*, whether it diverged (and why), wall time
+    meta : dict — provenance: robot, controller, gains, integrator, dt, duration, θ̂(0),
+        measurement model, payload change, wall time
+    divergence : Divergence or None
+        None if the run finished; else when and why it stopped (the signals end there).
+    theta_star : (p,) array or None
+        The plant's true parameters in the adaptive law's parameterization (None otherwise).
     """
 
     t: np.ndarray
@@ -51,6 +83,14 @@ class SimulationResult:
     state_labels: list[str]
     state_slices: dict[str, tuple[int, int]]
     meta: dict[str, Any] = field(default_factory=dict)
+    divergence: Divergence | None = None
+    theta_star: np.ndarray | None = None
+
+    # ----------------------------------------------------------------- outcome
+    @property
+    def diverged(self) -> bool:
+        """True if the run stopped early (see :attr:`divergence`)."""
+        return self.divergence is not None
 
     # ----------------------------------------------------------------- derived signals
     @property
@@ -67,6 +107,34 @@ class SimulationResult:
         """Velocity error q̇ − ṙ."""
         return self.v - self.rd
 
+    @property
+    def e_pct(self) -> np.ndarray:
+        """Tracking error as percent of max. input, 100 e_i(t) / max_t |r_i(t)| (chapter 5's
+        tables); NaN for a joint whose reference is identically 0."""
+        return self.percent_of_max_input(self.e)
+
+    @property
+    def x1_tilde(self) -> np.ndarray | None:
+        """Position observation error x̃1 = x̂1 − q of an observer law (None for other laws)."""
+        return self.state("x1_hat") - self.q if self.has_state("x1_hat") else None
+
+    @property
+    def x2_tilde(self) -> np.ndarray | None:
+        """Velocity observation error x̃2 = x̂2 − q̇ of an observer law (None for other laws)."""
+        return self.state("x2_hat") - self.v if self.has_state("x2_hat") else None
+
+    @property
+    def x1_tilde_pct(self) -> np.ndarray | None:
+        """x̃1 as percent of max. input (the denominator of :attr:`e_pct`)."""
+        x1t = self.x1_tilde
+        return None if x1t is None else self.percent_of_max_input(x1t)
+
+    def percent_of_max_input(self, x: np.ndarray) -> np.ndarray:
+        """100 x_i(t) / max_t |r_i(t)| over the whole run; NaN where max_t |r_i| = 0."""
+        den = np.abs(self.r).max(axis=0, initial=0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(den > 0, 100.0 * x / np.where(den > 0, den, 1.0), np.nan)
+
     def state(self, block: str) -> np.ndarray:
         """A block of the controller state, e.g. ``"theta_hat"``, ``"x1_hat"``: (N, size)."""
         if block not in self.state_slices:
@@ -76,10 +144,6 @@ class SimulationResult:
 
     def has_state(self, block: str) -> bool:
         return block in self.state_slices
-
-    @property
-    def diverged(self) -> bool:
-        return bool(self.meta.get("diverged", False))
 
     # ----------------------------------------------------------------- tables
     def to_dataframe(self):
@@ -110,8 +174,11 @@ class SimulationResult:
             "state_labels": self.state_labels,
             "state_slices": {k: list(v) for k, v in self.state_slices.items()},
             "meta": _jsonable(self.meta),
-            "format": "thesis_ctl.SimulationResult/1",
+            "divergence": None if self.divergence is None else self.divergence.to_dict(),
+            "format": _FORMAT,
         }
+        if self.theta_star is not None:
+            arrays["theta_star"] = np.asarray(self.theta_star, dtype=float)
         import io
 
         buf = io.BytesIO()
@@ -123,15 +190,26 @@ class SimulationResult:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> SimulationResult:
-        """Read a file written by :meth:`save`."""
+        """Read a file written by :meth:`save` (also the format-1 files of earlier versions,
+        which kept the divergence and θ* in ``meta``)."""
         with np.load(Path(path), allow_pickle=False) as f:
             header = json.loads(bytes(f["__header__"]).decode())
-            arrays = {k: f[k] for k in _ARRAYS if k in f.files}
+            arrays: dict[str, Any] = {k: (f[k] if k in f.files else None) for k in _ARRAYS}
+            theta_star = f["theta_star"] if "theta_star" in f.files else None
+        meta = dict(header["meta"])
+        div = header.get("divergence")
+        if header.get("format") == "thesis_ctl.SimulationResult/1":
+            meta.pop("diverged", None)
+            div = meta.pop("divergence", None)
+            star = meta.pop("theta_star", None)
+            theta_star = None if star is None else np.asarray(star, dtype=float)
         return cls(
-            **{k: arrays.get(k) for k in _ARRAYS},
+            **arrays,
             state_labels=list(header["state_labels"]),
-            state_slices={k: tuple(v) for k, v in header["state_slices"].items()},
-            meta=header["meta"],
+            state_slices={k: (int(v[0]), int(v[1])) for k, v in header["state_slices"].items()},
+            meta=meta,
+            divergence=None if div is None else Divergence(float(div["t"]), str(div["cause"])),
+            theta_star=theta_star,
         )
 
 

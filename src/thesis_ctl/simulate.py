@@ -36,7 +36,7 @@ import pinocchio as pin
 from thesis_ctl.controllers.base import Controller, Measurement
 from thesis_ctl.errors import ConfigError, SimulationDiverged
 from thesis_ctl.measurement import MeasurementModel, Sensor
-from thesis_ctl.result import SimulationResult
+from thesis_ctl.result import Divergence, SimulationResult
 from thesis_ctl.robot import Robot
 from thesis_ctl.trajectories import Reference
 
@@ -86,9 +86,11 @@ class DivergenceCheck:
     energy_tol: float = 1e-6
 
 
-def _theta_hat0(controller: Controller, plant: Robot, theta0) -> tuple[np.ndarray | None, list]:
+def _theta_hat0(
+    controller: Controller, plant: Robot, theta0
+) -> tuple[np.ndarray | None, np.ndarray | None]:
     if not controller.adaptive:
-        return None, []
+        return None, None
     star = np.asarray(controller.theta_star(plant), dtype=float)
     if isinstance(theta0, str):
         if theta0 == "zero":
@@ -105,7 +107,7 @@ def _theta_hat0(controller: Controller, plant: Robot, theta0) -> tuple[np.ndarra
             raise ConfigError(f"theta0 has shape {th.shape}, the law estimates {controller.p}")
         if not np.all(np.isfinite(th)):
             raise ConfigError("theta0 must be finite")
-    return th, star.tolist()
+    return th, star
 
 
 def simulate(
@@ -169,7 +171,8 @@ def simulate(
     rtol, atol
         Tolerances of ``solve_ivp``.
     raise_on_divergence
-        If False, a diverged run returns its partial result with ``meta["diverged"] = True``.
+        If False, a diverged run returns its partial result, with ``result.diverged`` True and
+        ``result.divergence`` its time and cause.
 
     Returns
     -------
@@ -250,10 +253,8 @@ def simulate(
         "dt": dt,
         "duration": n_steps * dt,
         "theta0": theta0 if isinstance(theta0, str) else "array",
-        "theta_star": theta_star or None,
         "measurement": measurement.to_dict(),
         "payload_change": None if payload_change is None else payload_change.__dict__,
-        "diverged": False,
     }
     report = _progress(progress)
     try:
@@ -271,16 +272,15 @@ def simulate(
                 t_f, x_f, f"numerical fault ({type(exc).__name__}: {exc}) after this sample"
             ) from exc
     except SimulationDiverged as exc:
-        meta.update(diverged=True, divergence={"t": exc.t, "cause": exc.cause})
         meta["wall_time"] = time.perf_counter() - t_wall
-        exc.result = rec.result(controller, meta)
+        exc.result = rec.result(controller, meta, theta_star, Divergence(exc.t, exc.cause))
         if raise_on_divergence:
             raise
         return exc.result
     finally:
         report(None)
     meta["wall_time"] = time.perf_counter() - t_wall
-    return rec.result(controller, meta)
+    return rec.result(controller, meta, theta_star)
 
 
 _NUMERIC_FAULTS = (np.linalg.LinAlgError, FloatingPointError, ZeroDivisionError, OverflowError)
@@ -529,7 +529,13 @@ class _Recorder:
             self.v_meas[k] = meas.v
         self.k += 1
 
-    def result(self, controller: Controller, meta) -> SimulationResult:
+    def result(
+        self,
+        controller: Controller,
+        meta: dict,
+        theta_star: np.ndarray | None,
+        divergence: Divergence | None = None,
+    ) -> SimulationResult:
         k, n = self.k, self.n
         X = self.x[:k]
         q = X[:, :n].copy()
@@ -554,6 +560,8 @@ class _Recorder:
             state_labels=controller.state_labels,
             state_slices={b: (s.start, s.stop) for b, s in controller.state_slices().items()},
             meta=meta,
+            divergence=divergence,
+            theta_star=theta_star,
         )
 
 
