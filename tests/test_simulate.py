@@ -12,7 +12,7 @@ from thesis_ctl import ConfigError, SimulationDiverged, load_robot, simulate
 from thesis_ctl.controllers import Controller, Gain, make
 from thesis_ctl.measurement import MeasurementModel
 from thesis_ctl.result import SimulationResult
-from thesis_ctl.simulate import PayloadChange
+from thesis_ctl.simulate import Integrator, PayloadChange
 from thesis_ctl.trajectories import constant, make_reference, thesis_reference
 
 
@@ -273,6 +273,49 @@ def test_solve_ivp_is_refused_for_sgn_laws(vertical):
         simulate(vertical, law, thesis_reference("IJ"), duration=0.1, method="solve_ivp")
 
 
+def test_boundary_layer_makes_a_sgn_law_smooth(vertical):
+    sgn_law = make("canudas_nonlinear", vertical.copy())
+    sat_law = make("canudas_nonlinear", vertical.copy(), boundary_layer=0.05)
+    assert not type(sat_law).smooth and not sgn_law.is_smooth and sat_law.is_smooth
+    assert make("computed_torque", vertical.copy()).is_smooth
+    # accepted by solve_ivp (a short run: the sat law is stiff for an explicit adaptive step)
+    res = simulate(vertical, sat_law, thesis_reference("IJ"), duration=2e-3, method="solve_ivp")
+    assert res.meta["method"] == "solve_ivp" and not res.diverged
+
+
+def test_integrator_options_object_equals_the_shorthands(vertical):
+    law = make("whitcomb", vertical.copy())
+    ref = thesis_reference("IJ")
+    kw = dict(duration=0.05, dt=5e-4, initial_error=[0.01, 0.0])
+    a = simulate(vertical, law, ref, integrator=Integrator("euler", record_every=3), **kw)
+    b = simulate(vertical, law, ref, method="euler", record_every=3, **kw)
+    # a shorthand overrides the options object's field
+    c = simulate(
+        vertical, law, ref, integrator=Integrator("rk4", record_every=3), method="euler", **kw
+    )
+    d = simulate(vertical, law, ref, record_every=3, **kw)
+    assert a.meta["method"] == "euler" and len(a.t) == 100 // 3 + 2
+    for name in ("t", "q", "v", "z", "tau"):
+        assert getattr(a, name).tobytes() == getattr(b, name).tobytes()
+        assert getattr(a, name).tobytes() == getattr(c, name).tobytes()
+    assert not np.array_equal(a.q, d.q)  # RK4 differs from Euler: the option is honoured
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (dict(method="rk5"), "method"),
+        (dict(record_every=1.5), "record_every"),
+        (dict(record_every=True), "record_every"),
+        (dict(rtol=0.0), "rtol"),
+        (dict(atol=float("nan")), "atol"),
+    ],
+)
+def test_bad_integrator_options_are_refused(kwargs, match):
+    with pytest.raises(ConfigError, match=match):
+        Integrator(**kwargs)
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
@@ -332,3 +375,16 @@ def test_generic_reference_on_ur5_with_progress_callback():
     )
     assert np.abs(res.e).max() < 1e-8
     assert seen and seen[-1] == 1.0
+
+
+def test_sensor_says_when_it_is_exact():
+    def sensor(**kw):
+        return MeasurementModel(**kw).bind(2, 1e-3, 10, ("q", "v"))
+
+    assert sensor().exact_q and sensor().exact_v
+    assert not sensor(encoder_resolution=1e-3).exact_q and sensor(encoder_resolution=1e-3).exact_v
+    noisy = sensor(velocity_noise=0.1)
+    assert noisy.exact_q and not noisy.exact_v
+    q, v = np.array([0.1234567, -0.5]), np.array([1.0, 2.0])
+    m = noisy(3, q, v)
+    assert m.q is q and not np.array_equal(m.v, v)  # what the flags promise, the sensor does

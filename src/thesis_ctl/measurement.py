@@ -118,6 +118,16 @@ class Sensor:
             self.a_noise = model.acceleration_noise * rng.standard_normal((m, n))
         self.res = model.encoder_resolution
 
+    @property
+    def exact_q(self) -> bool:
+        """Whether the measured q is the true q at every step (no quantisation)."""
+        return self.res is None
+
+    @property
+    def exact_v(self) -> bool:
+        """Whether the measured q̇ is the true q̇ at every step (no velocity noise)."""
+        return self.v_noise is None
+
     def __call__(self, k: int, q: np.ndarray, v: np.ndarray) -> Measurement:
         qm = q if self.res is None else self.res * np.round(q / self.res)
         vm = None

@@ -12,14 +12,16 @@ Acceleration feedback (eq. 3.5) makes τ depend on the measured q̈. Such a law 
 loop is solved exactly, (M − T) q̈ = τ₀ + T n_a − h + τ_d, then the law is evaluated at the
 resolved q̈ₘ for τ and ż (no hidden one-step delay).
 
-Integrators: fixed-step RK4 (default) or Euler with step ``dt``; or ``solve_ivp`` (scipy, adaptive
-step) for smooth laws only. Laws with sgn(·) have discontinuous right-hand sides (Filippov
-solutions); they must be integrated with a fixed step, which is reported in the result, unless the
-law's boundary layer (sat instead of sgn) is set.
+Integrators (:class:`Integrator`: method, recording, tolerances): fixed-step RK4 (default) or
+Euler with step ``dt``; or ``solve_ivp`` (scipy, adaptive step) for smooth laws only. Laws with
+sgn(·) have discontinuous right-hand sides (Filippov solutions); they must be integrated with a
+fixed step, which is reported in the result, unless the law instance says it is smooth
+(:attr:`~thesis_ctl.controllers.base.Controller.is_smooth`, e.g. a boundary layer is set).
 
-Divergence — a non-finite state, |q| or |z| beyond a bound, |q̇| beyond the model's velocity
-limits by a margin, an indefinite M(q) of a plant not known to be physical, or energy growing in a
-step with no input power — stops the run with :class:`~thesis_ctl.errors.SimulationDiverged`,
+Divergence (checked after every step by one monitor) — a non-finite state, |q| or |z| beyond a
+bound, |q̇| beyond the model's velocity limits by a margin, an indefinite M(q) of a plant not known
+to be physical, or energy growing in a step with no input power — stops the run with
+:class:`~thesis_ctl.errors.SimulationDiverged`,
 which carries the time, the state, the cause and the partial result.
 """
 
@@ -28,19 +30,20 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from thesis_ctl.controllers.base import Controller, Measurement
 from thesis_ctl.errors import ConfigError, SimulationDiverged
-from thesis_ctl.measurement import MeasurementModel, Sensor
+from thesis_ctl.measurement import MeasurementModel
 from thesis_ctl.result import Divergence, SimulationResult
 from thesis_ctl.robot import Robot
 from thesis_ctl.trajectories import Reference
 
-__all__ = ["DivergenceCheck", "PayloadChange", "simulate"]
+__all__ = ["DivergenceCheck", "Integrator", "PayloadChange", "simulate"]
 
 _count_nonzero = np.count_nonzero
 
@@ -110,6 +113,39 @@ def _theta_hat0(
     return th, star
 
 
+@dataclass(frozen=True)
+class Integrator:
+    """How the closed loop is integrated (the step ``dt`` is a keyword of :func:`simulate`).
+
+    Parameters
+    ----------
+    method
+        ``"rk4"`` (default) or ``"euler"``, fixed step ``dt``; or ``"solve_ivp"`` (scipy RK45,
+        adaptive step, smooth laws only, see :attr:`Controller.is_smooth`).
+    record_every
+        Record one step in ``record_every`` (the last step is always recorded); ``solve_ivp``
+        records every ``dt``·``record_every``.
+    rtol, atol
+        Tolerances of ``solve_ivp``.
+    """
+
+    method: str = "rk4"
+    record_every: int = 1
+    rtol: float = 1e-8
+    atol: float = 1e-10
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ConfigError(f"method must be one of {METHODS}, got {self.method!r}")
+        r = self.record_every
+        if isinstance(r, bool) or int(r) != r or r < 1:
+            raise ConfigError(f"record_every must be a positive integer, got {r!r}")
+        for name in ("rtol", "atol"):
+            x = getattr(self, name)
+            if not (isinstance(x, (int, float)) and math.isfinite(x) and x > 0):
+                raise ConfigError(f"{name} must be a positive number, got {x!r}")
+
+
 def simulate(
     plant: Robot,
     controller: Controller,
@@ -117,7 +153,7 @@ def simulate(
     *,
     duration: float,
     dt: float = 1e-3,
-    method: str = "rk4",
+    integrator: Integrator | None = None,
     q0: Sequence[float] | None = None,
     v0: Sequence[float] | None = None,
     initial_error: Sequence[float] | None = None,
@@ -125,12 +161,13 @@ def simulate(
     measurement: MeasurementModel | None = None,
     disturbance: Callable[[float], np.ndarray] | None = None,
     payload_change: PayloadChange | None = None,
-    record_every: int = 1,
     check: DivergenceCheck | None = None,
     progress: bool | Callable[[float], None] = False,
-    rtol: float = 1e-8,
-    atol: float = 1e-10,
     raise_on_divergence: bool = True,
+    method: str | None = None,
+    record_every: int | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
 ) -> SimulationResult:
     """Simulate ``controller`` on ``plant`` tracking ``reference``.
 
@@ -141,14 +178,14 @@ def simulate(
     controller
         A control law built on the controller's model (see :func:`thesis_ctl.controllers.make`).
     reference
-        A :class:`thesis_ctl.trajectories.Reference` with ``n`` = plant joints.
+        A :class:`thesis_ctl.trajectories.Reference` with ``n`` = plant joints (or any callable
+        ``t -> (r, ṙ, r̈)``).
     duration
         Simulated time, s.
     dt
         Step of the fixed-step integrators and of the noise grid, s.
-    method
-        ``"rk4"`` (default), ``"euler"`` or ``"solve_ivp"`` (RK45, smooth laws only; records
-        every ``dt``·``record_every``).
+    integrator
+        Method, recording and tolerances (:class:`Integrator`; default RK4, every step).
     q0, v0
         Initial plant state; default r(0) + ``initial_error`` and ṙ(0).
     initial_error
@@ -162,17 +199,15 @@ def simulate(
         τ_d(t), added to the plant's input torque.
     payload_change
         A payload step of the plant during the run.
-    record_every
-        Record one step in ``record_every`` (the last step is always recorded).
     check
         Divergence bounds.
     progress
         True for a progress bar on stderr, or a callable receiving the completed fraction.
-    rtol, atol
-        Tolerances of ``solve_ivp``.
     raise_on_divergence
         If False, a diverged run returns its partial result, with ``result.diverged`` True and
         ``result.divergence`` its time and cause.
+    method, record_every, rtol, atol
+        Shorthands for the fields of ``integrator`` (they override it).
 
     Returns
     -------
@@ -186,59 +221,27 @@ def simulate(
         Bad duration, step, method, initial state, or sizes that do not match.
     """
     t_wall = time.perf_counter()
-    n = plant.n
-    if not isinstance(plant, Robot):
-        raise ConfigError(f"plant must be a Robot, got {type(plant).__name__}")
-    if controller.robot is plant or controller.robot.data is plant.data:
-        raise ConfigError("the controller's model must be a separate Robot from the plant")
-    if controller.n != n:
-        raise ConfigError(f"controller built for {controller.n} joints, plant has {n}")
-    if getattr(reference, "n", n) != n:
-        raise ConfigError(f"reference has {reference.n} joints, plant has {n}")
-    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
-        raise ConfigError(f"duration must be a positive number of seconds, got {duration!r}")
-    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and 0 < dt <= duration):
-        raise ConfigError(f"dt must be in (0, duration], got {dt!r}")
-    if method not in METHODS:
-        raise ConfigError(f"method must be one of {METHODS}, got {method!r}")
-    if method == "solve_ivp" and not controller.smooth and not _has_boundary_layer(controller):
-        raise ConfigError(
-            f"{controller.id} has sgn() terms (a discontinuous right-hand side): integrate it "
-            "with a fixed step (method='rk4' or 'euler'), or set its boundary_layer gain > 0"
-        )
-    if int(record_every) != record_every or record_every < 1:
-        raise ConfigError(f"record_every must be a positive integer, got {record_every!r}")
+    opts = _integrator(integrator, method, record_every, rtol, atol)
+    _check_inputs(plant, controller, reference, duration, dt, opts)
     check = check or DivergenceCheck()
     measurement = measurement or MeasurementModel()
-
+    n = plant.n
     n_steps = round(duration / dt)
     if abs(n_steps * dt - duration) > 1e-9 * max(1.0, duration):
         n_steps = math.ceil(duration / dt)
     sensor = measurement.bind(n, dt, n_steps, controller.measures)
-
-    r0, rd0, rdd0 = (np.array(x, dtype=float) for x in reference(0.0))
-    err0 = np.zeros(n) if initial_error is None else _vec(initial_error, n, "initial_error")
-    q_init = r0 + err0 if q0 is None else _vec(q0, n, "q0")
-    v_init = rd0.copy() if v0 is None else _vec(v0, n, "v0")
-    theta_hat0, theta_star = _theta_hat0(controller, plant, theta0)
-    z_init = np.asarray(
-        controller.initial_state(q_init, v_init, (r0, rd0, rdd0), theta_hat0), dtype=float
-    )
-    nz = controller.nz
-    if z_init.shape != (nz,):
-        raise ConfigError(f"{controller.id}.initial_state returned shape {z_init.shape}, not {nz}")
+    x, theta_star = _initial_state(plant, controller, reference, q0, v0, initial_error, theta0)
 
     sim = _Loop(plant, controller, reference, sensor, disturbance, check)
-    x = np.concatenate([q_init, v_init, z_init])
-
-    n_rec = n_steps // record_every + (1 if n_steps % record_every else 0) + 1
+    every = int(opts.record_every)
+    n_rec = n_steps // every + (1 if n_steps % every else 0) + 1
     rec = _Recorder(
         n_rec,
         n,
-        nz,
+        controller.nz,
         controller.measures,
-        exact_q=type(sensor) is Sensor and sensor.res is None,
-        exact_v=type(sensor) is Sensor and sensor.v_noise is None,
+        exact_q=sensor.exact_q,
+        exact_v=sensor.exact_v,
         no_dist=disturbance is None,
     )
     meta = {
@@ -249,7 +252,7 @@ def simulate(
         "gains": {k: _gain_json(v) for k, v in controller.gains.items()},
         "parameterization": getattr(getattr(controller, "param", None), "kind", None),
         "reference": getattr(reference, "name", type(reference).__name__),
-        "method": method,
+        "method": opts.method,
         "dt": dt,
         "duration": n_steps * dt,
         "theta0": theta0 if isinstance(theta0, str) else "array",
@@ -259,10 +262,10 @@ def simulate(
     report = _progress(progress)
     try:
         try:
-            if method == "solve_ivp":
-                _run_ivp(sim, x, n_steps, dt, record_every, rec, rtol, atol)
+            if opts.method == "solve_ivp":
+                _run_ivp(sim, x, n_steps, dt, every, rec, opts.rtol, opts.atol)
             else:
-                _run_fixed(sim, x, n_steps, dt, record_every, rec, method, payload_change, report)
+                _run_fixed(sim, x, n_steps, dt, every, rec, opts.method, payload_change, report)
         except _NUMERIC_FAULTS as exc:
             # e.g. a singular matrix inside a law: the run has left the region where its numbers
             # mean anything; report it like any divergence (time of the last recorded sample)
@@ -286,8 +289,58 @@ def simulate(
 _NUMERIC_FAULTS = (np.linalg.LinAlgError, FloatingPointError, ZeroDivisionError, OverflowError)
 
 
-def _has_boundary_layer(controller: Controller) -> bool:
-    return float(controller.gains.get("boundary_layer", 0.0) or 0.0) > 0.0
+def _integrator(integrator, method, record_every, rtol, atol) -> Integrator:
+    """``integrator`` (default :class:`Integrator`) with the shorthand keywords given applied."""
+    opts = integrator or Integrator()
+    given: dict[str, Any] = {
+        k: v
+        for k, v in (
+            ("method", method),
+            ("record_every", record_every),
+            ("rtol", rtol),
+            ("atol", atol),
+        )
+        if v is not None
+    }
+    return replace(opts, **given) if given else opts
+
+
+def _check_inputs(plant, controller, reference, duration, dt, opts: Integrator) -> None:
+    if not isinstance(plant, Robot):
+        raise ConfigError(f"plant must be a Robot, got {type(plant).__name__}")
+    n = plant.n
+    if controller.robot is plant or controller.robot.data is plant.data:
+        raise ConfigError("the controller's model must be a separate Robot from the plant")
+    if controller.n != n:
+        raise ConfigError(f"controller built for {controller.n} joints, plant has {n}")
+    if getattr(reference, "n", n) != n:
+        raise ConfigError(f"reference has {reference.n} joints, plant has {n}")
+    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
+        raise ConfigError(f"duration must be a positive number of seconds, got {duration!r}")
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and 0 < dt <= duration):
+        raise ConfigError(f"dt must be in (0, duration], got {dt!r}")
+    if opts.method == "solve_ivp" and not controller.is_smooth:
+        raise ConfigError(
+            f"{controller.id} has sgn() terms (a discontinuous right-hand side): integrate it "
+            "with a fixed step (method='rk4' or 'euler'), or set its boundary_layer gain > 0"
+        )
+
+
+def _initial_state(plant, controller, reference, q0, v0, initial_error, theta0):
+    """x(0) = [q(0), v(0), z(0)] and θ* (None for a law that does not adapt)."""
+    n = plant.n
+    r0, rd0, rdd0 = (np.array(x, dtype=float) for x in reference(0.0))
+    err0 = np.zeros(n) if initial_error is None else _vec(initial_error, n, "initial_error")
+    q_init = r0 + err0 if q0 is None else _vec(q0, n, "q0")
+    v_init = rd0.copy() if v0 is None else _vec(v0, n, "v0")
+    theta_hat0, theta_star = _theta_hat0(controller, plant, theta0)
+    z_init = np.asarray(
+        controller.initial_state(q_init, v_init, (r0, rd0, rdd0), theta_hat0), dtype=float
+    )
+    nz = controller.nz
+    if z_init.shape != (nz,):
+        raise ConfigError(f"{controller.id}.initial_state returned shape {z_init.shape}, not {nz}")
+    return np.concatenate([q_init, v_init, z_init]), theta_star
 
 
 def _gain_json(v):
@@ -304,12 +357,15 @@ def _vec(x, n, name):
 
 
 class _Loop:
-    """The right-hand side of the closed loop, with its divergence checks.
+    """The right-hand side of the closed loop: reference, sensor, law, plant.
+
+    :meth:`stage` is the one right-hand side every integrator calls. Within it the law is
+    evaluated by :meth:`control` (a sampled-data mode would call it at the sample instants only
+    and hold τ) and the plant's forward dynamics is :meth:`plant_acceleration` (the one place
+    where the plant model is integrated: a plant with friction or effort limits changes it).
 
     Hot path (profiled, see docs/performance.md): one reference evaluation per distinct stage
-    time (RK4's two mid-point stages share one, and the last stage's time is reused by the next
-    step's first stage when the floats are equal), no validation, and one fused bound check per
-    step that falls back to the detailed diagnosis only when something is out of bounds.
+    time, no validation, and one fused bound check per step (in :class:`_Monitor`).
     """
 
     def __init__(self, plant, controller, reference, sensor, disturbance, check):
@@ -321,23 +377,11 @@ class _Loop:
         self.ref = reference
         self.sensor = sensor
         self.dist = disturbance
-        self.check = check
         self.n = plant.n
         self.n2 = 2 * plant.n
-        self.nz = controller.nz
         self.accel = "a" in controller.measures
         self.zero_n = np.zeros(self.n)
-        self.check_M = not getattr(plant, "physical", False)
-        vlim = plant.velocity_limit
-        self.vmax = np.where(np.isfinite(vlim), check.velocity_margin * vlim, check.max_abs_v)
-        # |x_i| <= bound_i for every entry ⇔ finite and within every bound (NaN compares False;
-        # an infinite bound is replaced by the largest float so that ±inf still fails).
-        bound = np.concatenate(
-            [np.full(self.n, float(check.max_abs_q)), self.vmax, np.full(self.nz, check.max_abs_z)]
-        )
-        big = np.finfo(float).max
-        self.bound = np.where(np.isnan(bound), big, np.minimum(bound, big))
-        self.nx = len(bound)
+        self.monitor = _Monitor(plant, controller.nz, check)
         # two-entry cache of the reference, keyed by the exact float time; a Reference returns
         # fresh arrays, which are made read-only so that no law can alter a cached value
         self.ref_owned = isinstance(reference, Reference)
@@ -346,7 +390,7 @@ class _Loop:
 
     def set_plant(self, plant: Robot) -> None:
         self.plant, self.model, self.data = plant, plant.model, plant.data
-        self.check_M = self.check_M or not getattr(plant, "physical", False)
+        self.monitor.set_plant(plant)
 
     def reference(self, t: float):
         """(r, ṙ, r̈) at t, evaluated once per distinct t (read-only arrays: laws are pure)."""
@@ -362,61 +406,46 @@ class _Loop:
         self._t1, self._r1 = t, ref
         return ref
 
-    def rhs(self, t: float, x: np.ndarray, k: int, ref=None):
-        """ẋ and the stage's (τ, q̈, measurement, τ_d, ref); ``ref`` = (r, ṙ, r̈) at t if known."""
-        n = self.n
-        q = x[:n]
-        v = x[n : self.n2]
-        z = x[self.n2 :]
-        if ref is None:
-            ref = self.reference(t)
-        meas = self.sensor(k, q, v)
-        tau_d = self.zero_n if self.dist is None else np.asarray(self.dist(t), dtype=float)
-        if self.accel:
-            a, tau, zdot = self._resolve_acceleration(t, q, v, z, meas, ref, tau_d, k)
-        else:
-            tau, zdot = self.calc(t, z, meas, ref)
-            a = pin.aba(self.model, self.data, q, v, self._plant_input(tau, tau_d))
-        return np.concatenate((v, a, zdot)), tau, a, meas, tau_d, ref
+    def stage(self, t: float, x: np.ndarray, k: int, ref):
+        """One evaluation of the closed loop at (t, x) in step k, ``ref`` = (r, ṙ, r̈) at t.
 
-    def stage(self, t: float, x: np.ndarray, k: int, ref=None):
-        """ẋ and the plant's input torque τ + τ_d of one stage (what :meth:`rhs` computes)."""
+        Returns ``(ẋ, τ, u, q̈, meas, τ_d)``: τ the law's torque, u = τ + τ_d the plant's input.
+        """
         n = self.n
         q = x[:n]
         v = x[n : self.n2]
         z = x[self.n2 :]
-        if ref is None:
-            ref = self.reference(t)
         meas = self.sensor(k, q, v)
         if self.dist is None:
             tau_d = self.zero_n
             if self.accel:
                 a, tau, zdot = self._resolve_acceleration(t, q, v, z, meas, ref, tau_d, k)
+                u = tau
             else:
                 tau, zdot = self.calc(t, z, meas, ref)
-                tau = self._plant_input(tau, tau_d)
-                a = pin.aba(self.model, self.data, q, v, tau)
-            return np.concatenate((v, a, zdot)), tau
-        tau_d = np.asarray(self.dist(t), dtype=float)
-        if self.accel:
-            a, tau, zdot = self._resolve_acceleration(t, q, v, z, meas, ref, tau_d, k)
-            tau = tau + tau_d
+                # τ + 0 = τ: skip the addition (a law returns a float array, by the contract)
+                u = tau if type(tau) is np.ndarray and tau.dtype == np.float64 else tau + tau_d
+                a = self.plant_acceleration(q, v, u)
         else:
-            tau, zdot = self.calc(t, z, meas, ref)
-            tau = tau + tau_d
-            a = pin.aba(self.model, self.data, q, v, tau)
-        return np.concatenate((v, a, zdot)), tau
+            tau_d = np.asarray(self.dist(t), dtype=float)
+            if self.accel:
+                a, tau, zdot = self._resolve_acceleration(t, q, v, z, meas, ref, tau_d, k)
+                u = tau + tau_d
+            else:
+                tau, zdot = self.calc(t, z, meas, ref)
+                u = tau + tau_d
+                a = self.plant_acceleration(q, v, u)
+        return np.concatenate((v, a, zdot)), tau, u, a, meas, tau_d
 
-    def _plant_input(self, tau, tau_d):
-        if tau_d is self.zero_n:
-            # τ + 0 = τ: skip the addition (a law returns a float array, by the contract)
-            return tau if type(tau) is np.ndarray and tau.dtype == np.float64 else tau + tau_d
-        return tau + tau_d
+    def plant_acceleration(self, q: np.ndarray, v: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The plant's forward dynamics q̈ = ABA(q, q̇, u) for the input torque u."""
+        return pin.aba(self.model, self.data, q, v, u)
 
     def _resolve_acceleration(self, t, q, v, z, meas, ref, tau_d, k):
+        """The acceleration-feedback loop solved exactly (see the module docstring)."""
         n_a = self.sensor.acceleration_noise(k)
         meas.a = self.zero_n
-        tau0, _ = self.law.calc(t, z, meas, ref)
+        tau0, _ = self.calc(t, z, meas, ref)
         T = np.asarray(self.law.dtau_da(t, z, meas, ref), dtype=float)
         M = pin.crba(self.model, self.data, q)
         M = np.triu(M) + np.triu(M, 1).T
@@ -433,11 +462,42 @@ class _Loop:
                 "M − ∂τ/∂q̈ is singular: the acceleration loop has no solution",
             ) from None
         meas.a = a if n_a is None else a + n_a
-        tau, zdot = self.law.calc(t, z, meas, ref)
+        tau, zdot = self.calc(t, z, meas, ref)
         return a, tau, zdot
 
-    def verify(self, t: float, x: np.ndarray, passive_energy: float | None):
-        """Raise SimulationDiverged if x is out of bounds (called once per step)."""
+
+class _Monitor:
+    """The divergence checks of a run, after every step (:meth:`verify`).
+
+    Bounds on |q|, |q̇| (velocity limit × margin), |z| and finiteness in one fused comparison;
+    M(q) positive definite for a plant not known to be physical; no energy gained in a step
+    with no input power. Each raises :class:`~thesis_ctl.errors.SimulationDiverged`.
+    """
+
+    def __init__(self, plant: Robot, nz: int, check: DivergenceCheck):
+        self.check = check
+        self.n = n = plant.n
+        self.nz = nz
+        self.model, self.data = plant.model, plant.data
+        self.check_M = not getattr(plant, "physical", False)
+        vlim = plant.velocity_limit
+        self.vmax = np.where(np.isfinite(vlim), check.velocity_margin * vlim, check.max_abs_v)
+        # |x_i| <= bound_i for every entry ⇔ finite and within every bound (NaN compares False;
+        # an infinite bound is replaced by the largest float so that ±inf still fails).
+        bound = np.concatenate(
+            [np.full(n, float(check.max_abs_q)), self.vmax, np.full(nz, check.max_abs_z)]
+        )
+        big = np.finfo(float).max
+        self.bound = np.where(np.isnan(bound), big, np.minimum(bound, big))
+        self.nx = len(bound)
+
+    def set_plant(self, plant: Robot) -> None:
+        self.model, self.data = plant.model, plant.data
+        self.check_M = self.check_M or not getattr(plant, "physical", False)
+
+    def verify(self, t: float, x: np.ndarray, passive_energy: float | None) -> None:
+        """Raise SimulationDiverged if x is out of bounds (called once per step);
+        ``passive_energy`` is E at the start of a step with no input power, else None."""
         if _count_nonzero(np.abs(x) <= self.bound) != self.nx:
             self._diagnose(t, x)
         if self.check_M:
@@ -481,6 +541,7 @@ class _Loop:
             raise SimulationDiverged(t, x, f"controller state beyond {self.check.max_abs_z:g}")
 
     def energy(self, x: np.ndarray) -> float:
+        """The plant's kinetic + potential energy at x, J."""
         n = self.n
         q, v = x[:n], x[n : 2 * n]
         return float(
@@ -628,16 +689,15 @@ def _same_zero_sign(a: np.ndarray, b: np.ndarray) -> bool:
 
 
 def _run_fixed(sim: _Loop, x, n_steps, dt, every, rec, method, payload_change, report):
-    rhs = sim.rhs
     stage = sim.stage
-    verify = sim.verify
+    verify = sim.monitor.verify
+    energy = sim.monitor.energy
     add = rec.add
     refs = _StageReferences(sim, n_steps, dt).at
     nnz = _count_nonzero
     h2 = 0.5 * dt
     dt6 = dt / 6.0
     euler = method == "euler"
-    no_dist = sim.dist is None
     t = 0.0
     pending = payload_change
     for k in range(n_steps):
@@ -646,29 +706,29 @@ def _run_fixed(sim: _Loop, x, n_steps, dt, every, rec, method, payload_change, r
             sim.set_plant(sim.plant.with_payload(pending.mass, pending.frame, pending.offset))
             pending = None
         r1, r2, r4 = refs(k)
-        k1, tau, a, meas, tau_d, ref = rhs(t, x, k, r1)
+        k1, tau, u1, a, meas, tau_d = stage(t, x, k, r1)
         if k % every == 0:
-            add(t, x, tau, a, meas, tau_d, ref)
+            add(t, x, tau, a, meas, tau_d, r1)
         passive = None
         # a step with no input power (τ + τ_d ≡ 0 at every stage) must not gain energy
-        powered = nnz(tau) if no_dist else nnz(tau + tau_d)
         if euler:
-            if not powered:
-                passive = sim.energy(x)
+            if not nnz(u1):
+                passive = energy(x)
             x = x + dt * k1
         else:
-            k2, u2 = stage(t + h2, x + h2 * k1, k, r2)
-            k3, u3 = stage(t + h2, x + h2 * k2, k, r2)
-            k4, u4 = stage(t + dt, x + dt * k3, k, r4)
-            if not (powered or nnz(u2) or nnz(u3) or nnz(u4)):
-                passive = sim.energy(x)
+            k2, _, u2, _, _, _ = stage(t + h2, x + h2 * k1, k, r2)
+            k3, _, u3, _, _, _ = stage(t + h2, x + h2 * k2, k, r2)
+            k4, _, u4, _, _, _ = stage(t + dt, x + dt * k3, k, r4)
+            if not (nnz(u1) or nnz(u2) or nnz(u3) or nnz(u4)):
+                passive = energy(x)
             x = x + dt6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         verify(t + dt, x, passive)
         if (k & 255) == 0:
             report(k / n_steps)
     t_end = n_steps * dt
-    _, tau, a, meas, tau_d, ref = rhs(t_end, x, n_steps, refs(n_steps)[0])
-    add(t_end, x, tau, a, meas, tau_d, ref)
+    r_end = refs(n_steps)[0]
+    _, tau, _, a, meas, tau_d = stage(t_end, x, n_steps, r_end)
+    add(t_end, x, tau, a, meas, tau_d, r_end)
 
 
 def _run_ivp(sim: _Loop, x0, n_steps, dt, every, rec, rtol, atol):
@@ -680,15 +740,16 @@ def _run_ivp(sim: _Loop, x0, n_steps, dt, every, rec, rtol, atol):
         t_eval = np.append(t_eval, t_end)
 
     def f(t, x):
-        return sim.rhs(t, x, min(int(t / dt), n_steps))[0]
+        return sim.stage(t, x, min(int(t / dt), n_steps), sim.reference(t))[0]
 
     sol = solve_ivp(f, (0.0, t_end), x0, method="RK45", t_eval=t_eval, rtol=rtol, atol=atol)
     if not sol.success:
         raise SimulationDiverged(sol.t[-1] if len(sol.t) else 0.0, x0, f"solve_ivp: {sol.message}")
     for i, t in enumerate(sol.t):
         x = sol.y[:, i]
-        sim.verify(t, x, None)
-        _, tau, a, meas, tau_d, ref = sim.rhs(t, x, min(round(t / dt), n_steps))
+        sim.monitor.verify(t, x, None)
+        ref = sim.reference(t)
+        _, tau, _, a, meas, tau_d = sim.stage(t, x, min(round(t / dt), n_steps), ref)
         rec.add(t, x, tau, a, meas, tau_d, ref)
 
 

@@ -175,6 +175,15 @@ class Controller(ABC):
         """Hook for adaptive laws: fix the parameterization before "param" gains are checked."""
         self.p = 0
 
+    @property
+    def is_smooth(self) -> bool:
+        """Whether this instance's right-hand side is smooth (then ``solve_ivp`` may integrate
+        it): the class's :attr:`smooth`, or a sgn law whose ``boundary_layer`` gain (sat instead
+        of sgn) is set > 0. A law with another way to be smooth overrides this."""
+        if self.smooth:
+            return True
+        return "boundary_layer" in self.gain_specs and float(self.gains["boundary_layer"]) > 0.0
+
     def setup(self) -> None:  # noqa: B027 - an optional hook
         """Precompute whatever the law needs after gains are validated."""
 
