@@ -80,6 +80,12 @@ def _sample_times(rng, k=200, t_max=4.0, avoid=(), gap=1e-3):
     return t
 
 
+def _at(sig, t: float) -> tuple[float, float, float]:
+    """(r, ṙ, r̈) of one signal at one time, as floats."""
+    r, rd, rdd = sig.evaluate(np.array([t]))
+    return float(r[0]), float(rd[0]), float(rdd[0])
+
+
 def _scalar_stack(ref: Reference, t):
     out = [ref(x) for x in t]
     return tuple(np.array([o[i] for o in out]) for i in range(3))
@@ -93,22 +99,23 @@ def test_values_match_printed_formula(letter, rng):
     sig = thesis_signal(letter)
     t = _sample_times(rng, t_max=6.0)
     expected = np.array([PRINTED[letter](x) for x in t])
-    scalar = np.array([sig.scalar(float(x))[0] for x in t])
-    vector = sig.vector(t)[0]
+    one_by_one = np.array([_at(sig, float(x))[0] for x in t])
+    vector = sig.evaluate(t)[0]
     # Same formula, different operation order: a few ulps of |r| ≤ 2.
-    np.testing.assert_allclose(scalar, expected, rtol=0, atol=2e-15)
     np.testing.assert_allclose(vector, expected, rtol=0, atol=2e-15)
+    # One form: a time alone gives the same float as in an array of times.
+    assert one_by_one.tobytes() == vector.tobytes()
 
 
 def test_g_as_printed_matches_print(rng):
     t = _sample_times(rng, t_max=3.0)
     sig = thesis_signal("G", as_printed=True)
     expected = np.array([g_printed(x) for x in t])
-    np.testing.assert_allclose(sig.vector(t)[0], expected, rtol=0, atol=2e-15)
+    np.testing.assert_allclose(sig.evaluate(t)[0], expected, rtol=0, atol=2e-15)
     # All other letters are the same objects' formulas in both tables.
     for c in THESIS_LETTERS.replace("G", ""):
         a, b = thesis_signal(c), thesis_signal(c, as_printed=True)
-        assert a.vector(t)[0].tolist() == b.vector(t)[0].tolist()
+        assert a.evaluate(t)[0].tolist() == b.evaluate(t)[0].tolist()
 
 
 def test_thesis_starting_points():
@@ -126,7 +133,7 @@ def test_thesis_starting_points():
         "J": (0.3, 0.0, -0.3 * (0.7 * PI) ** 2),
     }
     for c, exp in expected.items():
-        np.testing.assert_allclose(thesis_signal(c).scalar(0.0), exp, rtol=1e-13, atol=1e-15)
+        np.testing.assert_allclose(_at(thesis_signal(c), 0.0), exp, rtol=1e-13, atol=1e-15)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -147,16 +154,17 @@ def _central(f, t, h=FD_STEP):
 def test_derivatives_match_finite_differences(letter, rng):
     sig = thesis_signal(letter)
     t = _sample_times(rng, k=300, t_max=4.0, avoid=BREAKS.get(letter, ()), gap=10 * FD_STEP)
-    _, rd, rdd = sig.vector(t)
-    np.testing.assert_allclose(rd, _central(lambda x: sig.vector(x)[0], t), rtol=0, atol=FD_ATOL)
-    np.testing.assert_allclose(rdd, _central(lambda x: sig.vector(x)[1], t), rtol=0, atol=FD_ATOL)
+    _, rd, rdd = sig.evaluate(t)
+    np.testing.assert_allclose(rd, _central(lambda x: sig.evaluate(x)[0], t), rtol=0, atol=FD_ATOL)
+    np.testing.assert_allclose(rdd, _central(lambda x: sig.evaluate(x)[1], t), rtol=0, atol=FD_ATOL)
     # The derivative is not trivially zero where the signal moves (guards a vacuous pass).
     assert np.max(np.abs(rd)) > 0.05
 
 
 def test_derivatives_match_sympy():
     """Exact symbolic derivatives of the printed pieces, to rounding (tighter than FD)."""
-    sp = pytest.importorskip("sympy")
+    import sympy as sp  # a declared test dependency: missing, the test fails (never skips)
+
     t = sp.symbols("t", real=True)
     pi = sp.pi
     num = sp.Float
@@ -184,13 +192,13 @@ def test_derivatives_match_sympy():
         lo, hi = windows.get(key, (0.0, 3.0))
         funcs = [sp.lambdify(t, d, "math") for d in (e, sp.diff(e, t), sp.diff(e, t, 2))]
         for x in lo + (hi - lo) * times / 3.0:
-            got = thesis_signal(letter).scalar(float(x))
+            got = _at(thesis_signal(letter), float(x))
             want = [f(float(x)) for f in funcs]
             np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13, err_msg=f"{key} t={x}")
 
 
 # ---------------------------------------------------------------------------------------------
-# Scalar call vs vectorised evaluate; output layout
+# Call at one time vs vectorised evaluate; output layout
 # ---------------------------------------------------------------------------------------------
 def _all_references():
     lo, hi = np.array([-2.0, -1.0, 0.0]), np.array([2.0, 3.0, 0.5])
@@ -212,8 +220,8 @@ def test_call_equals_evaluate(ref, rng):
     sca = _scalar_stack(ref, t)
     for v, s in zip(vec, sca, strict=True):
         assert v.shape == (t.size, ref.n)
-        # math.* and numpy ufuncs may differ by an ulp (exp does on this machine).
-        np.testing.assert_allclose(s, v, rtol=1e-15, atol=1e-15)
+        # one vector form per signal: a call at one time is bit-identical to the array's row
+        assert s.tobytes() == v.tobytes()
 
 
 def test_call_output_layout():
@@ -241,8 +249,8 @@ def test_evaluate_shapes_and_errors():
 # G and H breakpoints (documented in docs/errata/trajectories.md)
 # ---------------------------------------------------------------------------------------------
 def _jump(sig, tb):
-    left = np.array(sig.scalar(tb))  # value convention: the earlier piece applies at tb
-    right = np.array(sig.scalar(math.nextafter(tb, math.inf)))
+    left = np.array(_at(sig, tb))  # value convention: the earlier piece applies at tb
+    right = np.array(_at(sig, math.nextafter(tb, math.inf)))
     return right - left
 
 
@@ -261,7 +269,7 @@ def test_g_breakpoint_at_0_4_kept_as_printed():
     # The documented numbers.
     np.testing.assert_allclose(jump, [8.7147e-05, 0.42343689, -0.14459772], rtol=1e-5)
     # Value convention: at exactly 0.4 the cosine piece.
-    assert thesis_signal("G").scalar(0.4)[0] == pytest.approx(left[0], abs=1e-15)
+    assert _at(thesis_signal("G"), 0.4)[0] == pytest.approx(left[0], abs=1e-15)
 
 
 def test_g_breakpoint_at_1_5():
@@ -276,8 +284,8 @@ def test_g_breakpoint_at_1_5():
 
 def test_g_correction_is_small_and_local(rng):
     t = np.concatenate([np.linspace(0, 3, 3001), rng.uniform(0, 3, 200)])
-    used = thesis_signal("G").vector(t)
-    printed = thesis_signal("G", as_printed=True).vector(t)
+    used = thesis_signal("G").evaluate(t)
+    printed = thesis_signal("G", as_printed=True).evaluate(t)
     diff = [np.abs(u - p) for u, p in zip(used, printed, strict=True)]
     assert np.all(diff[0][t <= 0.4] == 0.0) and np.all(diff[0][t > 1.5] == 0.0)
     # (ΔB/2π)(x − sin x), ΔB/2π·Ω(1 − cos x), ΔB/2π·Ω² sin x with ΔB = 2.6e-4, Ω = 2π/1.1.
@@ -304,7 +312,7 @@ def test_h_breakpoint_at_1_5():
     assert jump[2] == pytest.approx(-(0.7703882 / 2) * (PI / 0.75) ** 2, rel=1e-12)
     assert jump[2] == pytest.approx(-6.7586016, rel=1e-7)
     # t = 0.75 is the smooth peak, not a breakpoint.
-    r, rd, _ = thesis_signal("H").scalar(0.75)
+    r, rd, _ = _at(thesis_signal("H"), 0.75)
     assert r == pytest.approx(1.0192722 + 0.7703882, abs=1e-15) and abs(rd) < 1e-15
     assert np.allclose(_jump(thesis_signal("H"), 0.75), 0.0, atol=1e-9)
 

@@ -630,29 +630,23 @@ class _StageReferences:
     """(r, ṙ, r̈) at the stage times t_k, t_k + dt/2, t_k + dt of every step k, in chunks.
 
     A :class:`~thesis_ctl.trajectories.Reference` is evaluated with its vectorised
-    ``evaluate`` over a chunk of steps at once, *provided* that gives bit-identical values to
-    the scalar ``ref(t)``, which is checked on the stage times of the first ``probe`` steps
-    (NumPy's ``sin``/``cos`` are libm's, its ``exp`` is a SIMD version that differs in the last
-    bit: an exponential reference is caught there and keeps the scalar path). Otherwise (or for
-    any other callable) every chunk is evaluated with ``ref(t)``, once per distinct stage time.
+    ``evaluate`` over a chunk of steps at once (its signals have that one form, so the values
+    equal ``ref(t)``'s bit for bit); any other callable is called once per distinct stage time.
     The stage times are the floats the step loop uses: ``k * dt``, ``k * dt + 0.5 * dt`` and
     ``k * dt + dt`` (the last is not always the next step's ``(k + 1) * dt``: both are kept).
     """
 
-    def __init__(self, sim: _Loop, n_steps: int, dt: float, chunk: int = 512, probe: int = 32):
+    def __init__(self, sim: _Loop, n_steps: int, dt: float, chunk: int = 512):
         self.sim = sim
         self.ref = sim.ref
         self.n = sim.n
         self.n_steps = n_steps
         self.dt = dt
         self.chunk = chunk
-        self.probe = probe
         self.k0 = 0
         self.k1 = 0
         self.rows: list = []
-        self.vector = None  # unknown until the first chunk has been checked
-        if not isinstance(self.ref, Reference) or getattr(self.ref, "n", None) != sim.n:
-            self.vector = False
+        self.vector = isinstance(self.ref, Reference) and getattr(self.ref, "n", None) == sim.n
 
     def at(self, k: int):
         """The three stage references of step k (read-only arrays)."""
@@ -666,13 +660,6 @@ class _StageReferences:
         t0 = ks * self.dt
         times = np.concatenate((t0, t0 + 0.5 * self.dt, t0 + self.dt))
         m = k1 - k0
-        if self.vector is None:
-            # check the vectorised path against the scalar one on the first steps' stage times
-            probe = min(m, self.probe)
-            idx = np.concatenate([np.arange(probe) + i * m for i in range(3)])
-            vec = np.stack(self.ref.evaluate(times[idx]), axis=1)
-            sca = np.array([np.stack(self.ref(float(t))) for t in times[idx]])
-            self.vector = bool(np.array_equal(vec, sca) and _same_zero_sign(vec, sca))
         if self.vector:
             grid = np.stack(self.ref.evaluate(times), axis=1)  # (3m, 3, n)
         else:
@@ -681,11 +668,6 @@ class _StageReferences:
         g = grid.reshape(3, m, 3, self.n)
         self.rows = [(tuple(g[0, j]), tuple(g[1, j]), tuple(g[2, j])) for j in range(m)]
         self.k0, self.k1 = k0, k1
-
-
-def _same_zero_sign(a: np.ndarray, b: np.ndarray) -> bool:
-    """array_equal treats −0.0 == 0.0; bit-identity needs the signs of zeros equal too."""
-    return bool(np.array_equal(np.signbit(a), np.signbit(b)))
 
 
 def _run_fixed(sim: _Loop, x, n_steps, dt, every, rec, method, payload_change, report):

@@ -43,8 +43,10 @@ Generic references for any arm: :func:`sum_of_sines` (strictly inside the joint 
 construction), :func:`quintic` (rest-to-rest) and :func:`constant` (regulation).
 :func:`make_reference` parses the command line's ``--trajectory SPEC``.
 
-All references are :class:`Reference` objects: ``ref(t) -> (r, rd, rdd)`` for a scalar time (the
-simulator's hot path) and ``ref.evaluate(t)`` for an array of times.
+All references are :class:`Reference` objects: ``ref.evaluate(t)`` for an array of times (the
+simulator evaluates a chunk of stage times at once) and ``ref(t) -> (r, rd, rdd)`` for one time.
+Each signal is written once, in vector form (:meth:`Signal.evaluate`); a scalar time is a
+one-element array, so ``ref(t)`` and ``ref.evaluate(ts)`` give the same floats at the same time.
 
 References
 ----------
@@ -58,7 +60,7 @@ References
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import PurePath
 from typing import Any
 
@@ -118,7 +120,7 @@ _UNBOUNDED = 1e10
 
 
 # --------------------------------------------------------------------------------------------
-# Scalar signals
+# Per-joint signals (one vector form each)
 # --------------------------------------------------------------------------------------------
 class Signal:
     """One scalar reference signal r(t) with its exact derivatives ṙ(t), r̈(t).
@@ -140,12 +142,11 @@ class Signal:
         self.description = description
         self.breakpoints = breakpoints
 
-    def scalar(self, t: float) -> tuple[float, float, float]:
-        """Return ``(r, rd, rdd)`` at the scalar time ``t`` as Python floats."""
-        raise NotImplementedError
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return ``(r, rd, rdd)`` at the 1-D float array of times ``t``, each shaped like ``t``.
 
-    def vector(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Return ``(r, rd, rdd)`` at the 1-D float array of times ``t``, each shaped like ``t``."""
+        The one form of the signal: a scalar time is a one-element array (``Reference(t)``), so
+        every caller sees the same floats at the same time, whatever the array around it."""
         raise NotImplementedError
 
     def __repr__(self) -> str:
@@ -163,12 +164,7 @@ class _Cosine(Signal):
         self._aw = self._a * self._w
         self._aw2 = self._aw * self._w
 
-    def scalar(self, t: float) -> tuple[float, float, float]:
-        x = self._w * t
-        c = math.cos(x)
-        return self._c + self._a * c, -self._aw * math.sin(x), -self._aw2 * c
-
-    def vector(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         x = self._w * t
         c = np.cos(x)
         return self._c + self._a * c, -self._aw * np.sin(x), -self._aw2 * c
@@ -184,12 +180,7 @@ class _Exponential(Signal):
         self._k, self._lam = float(k), float(lam)
         self._kl2 = self._k * self._lam * self._lam
 
-    def scalar(self, t: float) -> tuple[float, float, float]:
-        lt = self._lam * t
-        e = math.exp(-lt)
-        return self._k * (1.0 - (1.0 + lt) * e), self._kl2 * t * e, self._kl2 * (1.0 - lt) * e
-
-    def vector(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         lt = self._lam * t
         e = np.exp(-lt)
         return self._k * (1.0 - (1.0 + lt) * e), self._kl2 * t * e, self._kl2 * (1.0 - lt) * e
@@ -211,18 +202,7 @@ class _SignalG(Signal):
         self._kw = self._k * self._w2
         self._kw2 = self._kw * self._w2
 
-    def scalar(self, t: float) -> tuple[float, float, float]:
-        if t <= G_T1:
-            x = self._w1 * t
-            c = math.cos(x)
-            return G_OFFSET_1 + self._a1 * c, -self._a1w * math.sin(x), -self._a1w2 * c
-        if t <= G_T2:
-            x = self._w2 * (t - G_T1)
-            s = math.sin(x)
-            return G_OFFSET_2 + self._k * (x - s), self._kw * (1.0 - math.cos(x)), self._kw2 * s
-        return G_HOLD, 0.0, 0.0
-
-    def vector(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         r = np.full(t.shape, G_HOLD)
         rd = np.zeros(t.shape)
         rdd = np.zeros(t.shape)
@@ -253,14 +233,7 @@ class _SignalH(Signal):
         self._hw = self._h * self._w
         self._hw2 = self._hw * self._w
 
-    def scalar(self, t: float) -> tuple[float, float, float]:
-        if t <= H_T_END:
-            x = 1.5 * _PI + self._w * (t - H_T_MID)
-            s = math.sin(x)
-            return H_OFFSET + self._h * (1.0 - s), -self._hw * math.cos(x), self._hw2 * s
-        return H_OFFSET, 0.0, 0.0
-
-    def vector(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         r = np.full(t.shape, H_OFFSET)
         rd = np.zeros(t.shape)
         rdd = np.zeros(t.shape)
@@ -294,23 +267,11 @@ class _SumOfSines(Signal):
             for a, w, p in zip(amplitudes, omegas, phases, strict=True)
         )
 
-    def scalar(self, t: float) -> tuple[float, float, float]:
-        r = self._c
-        rd = 0.0
-        rdd = 0.0
-        for w, p, a, aw, aw2 in self._terms:
-            x = w * t + p
-            s = math.sin(x)
-            r += a * s
-            rd += aw * math.cos(x)
-            rdd -= aw2 * s
-        return r, rd, rdd
-
-    def vector(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         r = np.full(t.shape, self._c)
         rd = np.zeros(t.shape)
         rdd = np.zeros(t.shape)
-        for w, p, a, aw, aw2 in self._terms:  # same summation order as scalar()
+        for w, p, a, aw, aw2 in self._terms:
             x = w * t + p
             s = np.sin(x)
             r += a * s
@@ -331,30 +292,19 @@ class _Quintic(Signal):
         self._d1 = 30.0 * self._d / self._t  # ṙ = d s'(τ)/T, s' = 30 τ² (1 − τ)²
         self._d2 = 60.0 * self._d / (self._t * self._t)  # r̈ = d s''/T², s'' = 60 τ (1−τ)(1−2τ)
 
-    def scalar(self, t: float) -> tuple[float, float, float]:
-        if t <= 0.0:
-            return self._q0, 0.0, 0.0
-        if t >= self._t:
-            return self._q1, 0.0, 0.0
-        u = t / self._t
-        v = 1.0 - u
-        u2 = u * u
-        return (
-            self._q0 + self._d * (u2 * u * (10.0 + u * (6.0 * u - 15.0))),
-            self._d1 * u2 * v * v,
-            self._d2 * u * v * (1.0 - 2.0 * u),
-        )
-
-    def vector(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         u = np.clip(t / self._t, 0.0, 1.0)
         v = 1.0 - u
         u2 = u * u
         r = self._q0 + self._d * (u2 * u * (10.0 + u * (6.0 * u - 15.0)))
         rd = self._d1 * u2 * v * v
         rdd = self._d2 * u * v * (1.0 - 2.0 * u)
-        # Exact end values (and the same branches as scalar()).
-        r[t <= 0.0] = self._q0
-        r[t >= self._t] = self._q1
+        # Exact end values; at rest outside (0, T), with +0.0 derivatives (not d·0 = −0.0).
+        before, after = t <= 0.0, t >= self._t
+        r[before] = self._q0
+        r[after] = self._q1
+        rd[before | after] = 0.0
+        rdd[before | after] = 0.0
         return r, rd, rdd
 
 
@@ -367,10 +317,7 @@ class _Constant(Signal):
         super().__init__(name, description)
         self._q = float(q)
 
-    def scalar(self, t: float) -> tuple[float, float, float]:
-        return self._q, 0.0, 0.0
-
-    def vector(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return np.full(t.shape, self._q), np.zeros(t.shape), np.zeros(t.shape)
 
 
@@ -403,17 +350,12 @@ class Reference:
 
     Notes
     -----
-    ``ref(t)`` is meant for the simulator's inner loop: it does no validation, evaluates the
-    joint signals with :mod:`math` and returns three fresh, C-contiguous float64 arrays of shape
-    ``(n,)`` (views into one new ``(3n,)`` buffer, so callers may keep or modify them).
+    ``ref(t)`` is ``ref.evaluate([t])``'s one row: three fresh, C-contiguous float64 arrays of
+    shape ``(n,)`` (callers may keep or modify them). The simulator evaluates whole chunks of
+    stage times with :meth:`evaluate` (17–27 µs per step faster than one call per stage).
     """
 
     __slots__ = (
-        "_calls",
-        "_s0",
-        "_s1",
-        "_s2",
-        "_size",
         "breakpoints",
         "description",
         "n",
@@ -436,19 +378,11 @@ class Reference:
         self.description = description
         self.signals = signals
         self.breakpoints = tuple(sorted({b for s in signals for b in s.breakpoints}))
-        self._size = 3 * n
-        self._s0, self._s1, self._s2 = slice(0, n), slice(n, 2 * n), slice(2 * n, 3 * n)
-        self._calls: tuple[tuple[Callable[[float], tuple[float, float, float]], int, int, int], ...]
-        self._calls = tuple((s.scalar, j, n + j, 2 * n + j) for j, s in enumerate(signals))
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return ``(r, rd, rdd)`` at the scalar time ``t`` (seconds), each of shape ``(n,)``."""
-        t = float(t)  # Python-float arithmetic is several times faster than NumPy scalars
-        buf = [0.0] * self._size
-        for f, i, j, k in self._calls:
-            buf[i], buf[j], buf[k] = f(t)
-        a = np.array(buf)
-        return a[self._s0], a[self._s1], a[self._s2]
+        r, rd, rdd = self._grid(np.array([float(t)]))
+        return r[0], rd[0], rdd[0]
 
     def evaluate(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return ``(r, rd, rdd)`` at an array of times, each of shape ``(len(t), n)``.
@@ -471,12 +405,15 @@ class Reference:
                 f"reference {self.name!r}: evaluate() wants a 1-D array of times, got shape "
                 f"{t.shape}"
             )
+        return self._grid(t)
+
+    def _grid(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         m = t.shape[0]
         r = np.empty((m, self.n))
         rd = np.empty((m, self.n))
         rdd = np.empty((m, self.n))
         for j, s in enumerate(self.signals):
-            r[:, j], rd[:, j], rdd[:, j] = s.vector(t)
+            r[:, j], rd[:, j], rdd[:, j] = s.evaluate(t)
         return r, rd, rdd
 
     def __repr__(self) -> str:
