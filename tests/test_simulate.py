@@ -130,7 +130,8 @@ def test_passive_arm_conserves_energy(horizontal):
 
 def test_energy_growth_without_input_power_is_caught(vertical):
     """A step far too large for RK4 makes the passive pendulum gain energy: caught."""
-    with pytest.raises(SimulationDiverged, match=r"energy grew|non-finite|beyond") as info:
+    # the energy check fires (without it the run stays bounded and finite: nothing else would)
+    with pytest.raises(SimulationDiverged, match=r"energy grew .* no input power") as info:
         simulate(
             vertical,
             Zero(vertical),
@@ -176,10 +177,12 @@ def test_indefinite_plant_mass_matrix_is_caught(vertical):
     bad = vertical.copy()
     bad.model.armature = np.array([0.0, -1.2])  # M22 = 1.26 − 1.2 + ... becomes indefinite
     bad.physical = False
-    with pytest.raises(SimulationDiverged, match=r"not positive definite|non-finite"):
+    # (without the M(q) check the run ends later, on the velocity bound, not here)
+    with pytest.raises(SimulationDiverged, match=r"not positive definite") as info:
         simulate(
             bad, make("pd_gravity", vertical.copy()), constant([0.0, 1.5]), duration=1.0, dt=1e-3
         )
+    assert info.value.t < 0.01
 
 
 def test_q_only_law_never_sees_the_velocity(vertical):

@@ -146,7 +146,7 @@ class SimulationResult:
         return block in self.state_slices
 
     # ----------------------------------------------------------------- tables
-    def to_dataframe(self):
+    def to_dataframe(self) -> Any:
         """A pandas DataFrame indexed by t: q_i, v_i, a_i, r_i, rd_i, rdd_i, tau_i, e_i, ed_i,
         measured signals and every controller state column by label."""
         import pandas as pd

@@ -359,10 +359,12 @@ def _vec(x, n, name):
 class _Loop:
     """The right-hand side of the closed loop: reference, sensor, law, plant.
 
-    :meth:`stage` is the one right-hand side every integrator calls. Within it the law is
-    evaluated by :meth:`control` (a sampled-data mode would call it at the sample instants only
-    and hold τ) and the plant's forward dynamics is :meth:`plant_acceleration` (the one place
-    where the plant model is integrated: a plant with friction or effort limits changes it).
+    :meth:`stage` is the one right-hand side every integrator calls: sensor, then the law
+    (``self.calc``, or the acceleration loop :meth:`_resolve_acceleration`), then the plant. A
+    sampled-data mode would evaluate the law at the sample instants only and hold τ over the
+    period, calling only the plant part at the other stages. The plant's forward dynamics is
+    :meth:`plant_acceleration` (the one place where the plant model is integrated: a plant with
+    friction or effort limits changes it; the acceleration loop also uses M(q) and h(q, q̇)).
 
     Hot path (profiled, see docs/performance.md): one reference evaluation per distinct stage
     time, no validation, and one fused bound check per step (in :class:`_Monitor`).

@@ -256,9 +256,9 @@ class _SumOfSines(Signal):
         name: str,
         description: str,
         c: float,
-        amplitudes: Sequence[float],
-        omegas: Sequence[float],
-        phases: Sequence[float],
+        amplitudes: Sequence[float] | np.ndarray,
+        omegas: Sequence[float] | np.ndarray,
+        phases: Sequence[float] | np.ndarray,
     ):
         super().__init__(name, description)
         self._c = float(c)
@@ -962,9 +962,9 @@ def make_reference(
         raise UnknownNameError("trajectory", name, [*_GENERIC, _LETTERS_HINT])
     if colon:
         raise TrajectoryError(f"trajectory {spec!r}: thesis letters take no parameters")
-    for c in name:
-        if c.upper() not in THESIS_LETTERS:
-            raise UnknownNameError("thesis signal", c, list(THESIS_LETTERS))
+    for letter in name:
+        if letter.upper() not in THESIS_LETTERS:
+            raise UnknownNameError("thesis signal", letter, list(THESIS_LETTERS))
     if len(name) != n:
         raise TrajectoryError(
             f"trajectory {spec!r}: {len(name)} thesis letter(s) for a {n}-joint arm; give exactly "
