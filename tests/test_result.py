@@ -131,3 +131,50 @@ def test_format_1_files_still_load(tmp_path):
     np.testing.assert_array_equal(back.theta_star, [1.0, 2.0, 3.0])
     assert back.meta == {"controller": "hand"}
     np.testing.assert_array_equal(back.q, res.q)
+
+
+def test_figures_plot_the_derived_signals(tmp_path):
+    """The figures draw result.e_pct, x̃1 %, x̃2 and θ̂ against θ* (read back from the axes)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    from matplotlib import pyplot as plt
+
+    from thesis_ctl import plots
+
+    res = _result(theta_star=np.array([1.0, 2.0, 3.0]))
+    drawn: dict[str, list] = {}
+
+    def keep(fig, path):
+        drawn[path.name] = [[ln.get_ydata() for ln in ax.get_lines()] for ax in fig.axes]
+        plt.close(fig)
+        return path
+
+    orig = plots._save
+    plots._save = keep
+    try:
+        paths = plots.save_result_figures(res, tmp_path)
+    finally:
+        plots._save = orig
+    assert [p.name for p in paths] == [
+        "tracking_error.png",
+        "velocity_error.png",
+        "observation_error_position.png",
+        "observation_error_velocity.png",
+        "parameters.png",
+    ]
+    np.testing.assert_array_equal(drawn["tracking_error.png"][0][0], res.e_pct[:, 0])
+    np.testing.assert_array_equal(
+        drawn["observation_error_position.png"][0][0], res.x1_tilde_pct[:, 0]
+    )
+    np.testing.assert_array_equal(drawn["observation_error_velocity.png"][1][0], res.x2_tilde[:, 1])
+    # θ̂_2 and its dashed θ* line
+    assert list(drawn["parameters.png"][1][1]) == [2.0, 2.0]
+    path = plots.overlay_figure(
+        {"a": res, "b": _result(seed=1)}, tmp_path / "x2.png", quantity="x2_tilde"
+    )
+    assert path.stat().st_size > 0
+    with pytest.raises(ValueError, match="x2_tilde"):
+        plots.overlay_figure(
+            {"a": _result(observer=False)}, tmp_path / "no.png", quantity="x2_tilde"
+        )

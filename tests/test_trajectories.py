@@ -436,6 +436,9 @@ def test_quintic_boundary_conditions_exact():
         assert r.tolist() == q.tolist() and not rd.any() and not rdd.any()
         rv, rdv, rddv = ref.evaluate([t])
         assert rv[0].tolist() == q.tolist() and not rdv.any() and not rddv.any()
+    # at rest the derivatives are +0.0, also for a falling joint (where d·0 would be −0.0)
+    _, rdv, rddv = quintic([1.0, 0.0], [-1.0, 2.0], T).evaluate([-1.0, 0.0, T, 100.0])
+    assert not (np.signbit(rdv).any() or np.signbit(rddv).any())
     # C² at the ends: the interior formula tends to the held values.
     for t, q in [(1e-9, q0), (T - 1e-9, q1)]:
         r, rd, rdd = ref(t)
