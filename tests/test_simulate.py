@@ -286,6 +286,16 @@ def test_boundary_layer_makes_a_sgn_law_smooth(vertical):
     assert res.meta["method"] == "solve_ivp" and not res.diverged
 
 
+@pytest.mark.parametrize("law_id", ["canudas_adaptive", "observer_uncertainty", "observer_tracking"])
+def test_unit_vector_laws_stay_non_smooth_with_a_boundary_layer(vertical, law_id):
+    # v = −φ Λ1 S/‖Λ1 S‖ jumps across Λ1 S = 0 whatever the sat width (the laws branch measured
+    # a jump of ż ≈ 416 there): such a law must never reach solve_ivp
+    law = make(law_id, vertical.copy(), boundary_layer=1e-3)
+    assert not law.is_smooth
+    with pytest.raises(ConfigError, match="fixed step"):
+        simulate(vertical, law, thesis_reference("IJ"), duration=0.01, method="solve_ivp")
+
+
 def test_integrator_options_object_equals_the_shorthands(vertical):
     law = make("whitcomb", vertical.copy())
     ref = thesis_reference("IJ")

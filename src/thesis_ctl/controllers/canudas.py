@@ -85,6 +85,12 @@ class AdaptiveSlidingObserver(AdaptiveController):
         "boundary_layer": Gain("scalar", "nonnegative", doc="sat width instead of sgn (0 = sgn)"),
     }
 
+    @property
+    def is_smooth(self) -> bool:
+        """Never: even with ``boundary_layer`` > 0 the robustifying term v = −φ Λ1 S/‖Λ1 S‖
+        (a unit vector) jumps across Λ1 S = 0, so ``solve_ivp`` must not integrate these laws."""
+        return False
+
     def setup(self):
         g = self.gains
         self._k2 = g["K2"]
