@@ -181,11 +181,32 @@ def test_bad_input_is_one_line_and_exit_2(capsys, argv, message):
     assert err.count("\n") == 1 and "Traceback" not in err
 
 
-def test_bad_numbers_are_refused_by_the_parser(capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["run", "--robot", "ur5", "--controller", "berghuis", "--duration", "-3"])
-    assert info.value.code == 2
-    assert "positive finite number" in capsys.readouterr().err
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["run", "--robot", "ur5", "--controller", "berghuis", "--duration", "-5"], "positive"),
+        (["run", "--robot", "ur5", "--controller", "berghuis", "--dt", "0"], "--dt"),
+        (["run", "--robot", "ur5", "--controller", "berghuis", "--bogus"], "unrecognized"),
+        (["run", "--robot", "ur5", "--controller"], "expected one argument"),
+        (["run", "--robot", "ur5"], "required: --controller"),
+        (["run", "--robot", "ur5", "--controller", "x", "--theta0", "most"], "invalid choice"),
+        (["compare", "--robot", "ur5", "--controllers", "pd", "--duration", "0"], "positive"),
+        (["sweep", "--dt", "nan"], "positive finite"),
+        (["sweep", "--workers", "0"], ">= 1"),
+        (["reproduce", "--table", "X"], "invalid choice"),
+        (["reproduce", "--duration-scale", "-1"], "positive"),
+        (["crosscheck", "--samples", "x"], "not an integer"),
+        (["list", "--jsn"], "unrecognized"),
+        (["nosuchcommand"], "invalid choice"),
+        ([], "required: COMMAND"),
+        (["run", "--robot", "ur5", "--controller", "pd", "--lock-joints", "a=x"], "not a number"),
+    ],
+)
+def test_every_argument_error_is_one_line_and_exit_2(capsys, argv, message):
+    code, out, err = run_cli(capsys, *argv)
+    assert code == 2 and out == ""
+    assert err.startswith("thesis-ctl: error: ") and message in err, err
+    assert err.count("\n") == 1 and "usage:" not in err
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root can write anywhere")

@@ -5,8 +5,6 @@ from __future__ import annotations
 import csv
 import json
 
-import pytest
-
 from thesis_ctl.cli import main
 from thesis_ctl.controllers import REGISTRY
 from thesis_ctl.experiments import RunOutcome, RunSpec, run_many, run_one
@@ -120,9 +118,8 @@ def test_reproduce_cli_one_table(tmp_path, capsys):
 
 
 def test_reproduce_cli_rejects_unknown_table(capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["reproduce", "--table", "X"])
-    assert info.value.code == 2
+    assert main(["reproduce", "--table", "X"]) == 2
+    assert capsys.readouterr().err.startswith("thesis-ctl: error: reproduce: argument --table")
 
 
 def test_run_one_turns_failures_into_outcomes():

@@ -17,7 +17,8 @@ from thesis_ctl import ConfigError
 from thesis_ctl.cli import main
 from thesis_ctl.controllers import REGISTRY, Controller
 from thesis_ctl.errors import UnknownNameError
-from thesis_ctl.sweep import ROWS_FILE, load_grid, read_rows, run_one, run_sweep
+from thesis_ctl.experiments import run_one
+from thesis_ctl.sweep import ROWS_FILE, load_grid, read_rows, row_of, run_sweep
 
 ARM = "thesis_2dof_vertical"
 
@@ -37,8 +38,8 @@ def small_grid(**kw):
 
 def test_grid_expands_and_collapses_theta0_for_laws_without_an_estimate():
     runs = small_grid().runs()
-    ct = [r for r in runs if r.controller == "computed_torque"]
-    bg = [r for r in runs if r.controller == "berghuis"]
+    ct = [r for r in runs if r.law == "computed_torque"]
+    bg = [r for r in runs if r.law == "berghuis"]
     assert len(ct) == 2 * 2 and {r.theta0 for r in ct} == {"none"}
     assert len(bg) == 2 * 2 * 2 and {r.theta0 for r in bg} == {"zero", "half"}
     assert len({r.key for r in runs}) == len(runs)
@@ -140,7 +141,7 @@ def test_parallel_local_sweep_matches_serial_runs(tmp_path):
     assert grid_json["controllers"] == ["berghuis"]
     df = pd.read_csv(summary["table"]).set_index("seed")
     for spec in grid.runs():
-        row = run_one(spec)  # in this process
+        row = row_of(run_one(spec))  # in this process
         assert row["status"] == "ok"
         np.testing.assert_array_equal(
             row["metrics"]["tracking_error_pct"],
@@ -197,14 +198,14 @@ def test_sweep_on_a_dask_local_cluster(tmp_path, capsys):
         next(
             s
             for s in small_grid().runs()
-            if s.controller == "berghuis"
+            if s.law == "berghuis"
             and s.velocity_noise == 0.02
             and s.theta0 == "half"
             and s.seed == 0
         )
     )
     got = df[(df.controller == "berghuis") & (df.velocity_noise == 0.02)].iloc[0]
-    assert got.tracking_error_pct_1 == local["metrics"]["tracking_error_pct"][0]
+    assert got.tracking_error_pct_1 == local.metrics["tracking_error_pct"][0]
 
 
 def test_unreachable_scheduler_is_a_config_error(tmp_path):

@@ -11,6 +11,9 @@ from __future__ import annotations
 from typing import Any
 
 __all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_DIVERGED",
+    "EXIT_INTERNAL",
     "ConfigError",
     "GainError",
     "ModelError",
@@ -19,6 +22,15 @@ __all__ = [
     "TrajectoryError",
     "UnknownNameError",
 ]
+
+
+#: Exit codes of ``thesis-ctl``: 0 success; 1 an unexpected internal error (or a run that
+#: raised); 2 bad input (our errors and argparse errors, one line ``thesis-ctl: error: ...``);
+#: 3 a run diverged (``run``; ``compare``/``sweep`` when any run did; ``reproduce`` only for an
+#: unexpected divergence).
+EXIT_INTERNAL = 1
+EXIT_BAD_INPUT = 2
+EXIT_DIVERGED = 3
 
 
 class ThesisCtlError(Exception):

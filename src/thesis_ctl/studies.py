@@ -36,7 +36,7 @@ SMALL_STEP_LAWS = {
 }
 SMALL_STEP_DURATION = 3.0
 
-PAYLOAD_CASES = (
+PAYLOAD_CASES: tuple[tuple[str, str, str, str, dict[str, float], float, float], ...] = (
     # (key, robot, frame, law, gains, payload before → after at t_step)
     ("2dof", "thesis_2dof_payload", "payload", "berghuis", {}, 0.5, 2.0),
     ("ur5", "ur5", "tool0", "berghuis", {"kg": 1.0}, 0.0, 2.0),
@@ -129,6 +129,7 @@ def payload_specs(*, duration_scale: float = 1.0, save: str | None = None):
                     payload=(before, frame),
                     payload_step=(PAYLOAD_STEP_T * duration_scale, after, frame),
                     save=save,
+                    keep_result=True,  # the report's figure and table read θ̂(t)
                 ),
             )
         )
@@ -241,18 +242,16 @@ def report_sections(res: StudyResults, out: Path) -> list[str]:
         "| final error (kg) |",
         "|---|---|---|---|---|---|",
     ]
-    from thesis_ctl.result import SimulationResult
-
     runs = {}
     for key, robot, frame, _law, _g, before, after in PAYLOAD_CASES:
         o = res.payload.get(key)
-        if o is None or o.result_path is None:
+        r = None if o is None or o.status == "error" else o.load_result()
+        if o is None or r is None:
             lines.append(
                 f"| `{robot}` | `{frame}` | {before:g} → {after:g} | "
                 f"{'—' if o is None else o.status} | | |"
             )
             continue
-        r = SimulationResult.load(o.result_path)
         runs[key] = (r, frame, before, after)
         th = r.state("theta_hat")[:, 0]
         k_step = max(0, int((r.t < r.meta["payload_change"]["t"]).sum()) - 1)

@@ -20,9 +20,10 @@ in the output folder,
     the resolved grid.
 
 A run that diverges is a row with status ``diverged`` and its metrics up to the divergence; a
-run that raises is a row with status ``error``; neither stops the sweep. Unknown laws, arms or
-trajectories, and bad numbers, fail before any run starts (:class:`~thesis_ctl.errors.ConfigError`
-or :class:`~thesis_ctl.errors.UnknownNameError`).
+run that raises is a row with status ``error``; neither stops the sweep (``thesis-ctl sweep``
+then exits 3, or 1 for an error). Laws are ids or ``MODULE:CLASS`` (imported in each worker).
+Unknown laws, arms or trajectories, and bad numbers, fail before any run starts
+(:class:`~thesis_ctl.errors.ConfigError` or :class:`~thesis_ctl.errors.UnknownNameError`).
 
 A law without a parameter estimate ignores θ̂(0): its runs get ``theta0 = "none"`` once instead
 of once per θ̂(0) value.
@@ -36,37 +37,38 @@ line override its keys)::
     theta0 = ["zero", "half"]
     seeds = [0, 1]
     duration = 2.0
-    dt = 0.001
+    dt = 0.001               # optional: default each law's step on the arm
     trajectory = "IJ"        # optional: default the arm's thesis signals, else "sines"
     method = "rk4"           # optional
+    lock_joints = "finger1"  # optional: NAME[=VALUE],... as --lock-joints
 
-Dask: every worker must have ``thesis_ctl`` importable (the same environment). The client
+Runs go through the one run pipeline, :func:`thesis_ctl.experiments.run_many` (spawned local
+processes with one BLAS thread each, or Dask). Dask: every worker must have ``thesis_ctl`` (and
+any ``MODULE:CLASS`` law's module) importable (the same environment). The client
 connects with a timeout, submits the runs, and closes when the sweep ends or is interrupted.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 from thesis_ctl.errors import ConfigError
+from thesis_ctl.experiments import RunOutcome, RunSpec, ensure_out_dir, run_many
 
 __all__ = [
+    "COORDS",
     "Grid",
-    "RunSpec",
-    "add_parser",
-    "cmd_sweep",
     "load_grid",
     "read_rows",
-    "run_one",
+    "row_of",
     "run_sweep",
     "write_table",
 ]
@@ -75,40 +77,37 @@ THETA0_CHOICES = ("zero", "half", "true")
 METHODS = ("rk4", "euler", "solve_ivp")
 FORMATS = ("csv", "parquet")
 ROWS_FILE = "rows.jsonl"
-_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+#: The grid coordinates of a run: the first columns of the table.
+COORDS = (
+    "controller",
+    "robot",
+    "velocity_noise",
+    "theta0",
+    "seed",
+    "duration",
+    "dt",
+    "trajectory",
+    "method",
+)
 
 
 # ----------------------------------------------------------------------------- the grid
-@dataclass(frozen=True)
-class RunSpec:
-    """One run of a sweep: the grid coordinates and the run settings."""
-
-    controller: str
-    robot: str
-    velocity_noise: float
-    theta0: str
-    seed: int
-    duration: float
-    dt: float
-    trajectory: str | None = None
-    method: str = "rk4"
-
-    @property
-    def key(self) -> str:
-        """Identifies the run in ``rows.jsonl`` (every field: a changed setting is a new run)."""
-        return "|".join(
-            [
-                self.controller,
-                self.robot,
-                self.trajectory or "default",
-                repr(float(self.velocity_noise)),
-                self.theta0,
-                str(self.seed),
-                repr(float(self.duration)),
-                repr(float(self.dt)),
-                self.method,
-            ]
-        )
+def run_key(spec: RunSpec) -> str:
+    """Identifies a sweep run in ``rows.jsonl`` (every setting: a changed one is a new run)."""
+    parts = [
+        spec.law,
+        spec.robot,
+        spec.trajectory or "default",
+        repr(float(spec.velocity_noise)),
+        spec.theta0,
+        str(spec.seed),
+        repr(float(spec.duration)),
+        "auto" if spec.dt is None else repr(float(spec.dt)),
+        spec.method,
+    ]
+    if spec.lock_joints is not None:
+        parts.append("lock=" + ",".join(f"{k}={v!r}" for k, v in spec.lock_joints))
+    return "|".join(parts)
 
 
 @dataclass
@@ -121,21 +120,20 @@ class Grid:
     theta0: list[str] = field(default_factory=lambda: ["zero"])
     seeds: list[int] = field(default_factory=lambda: [0])
     duration: float = 2.0
-    dt: float = 1e-3
+    dt: float | None = None
     trajectory: str | None = None
     method: str = "rk4"
+    lock_joints: dict[str, float | None] | None = None
 
     def validate(self) -> Grid:
-        """Check every axis and setting; resolve law ids and load every arm once.
+        """Check every axis and setting; resolve the laws and load every arm once.
 
         Raises
         ------
         ConfigError, UnknownNameError, ModelError, TrajectoryError
             On the first problem, with one line saying what and where.
         """
-        from thesis_ctl.controllers import get
-        from thesis_ctl.experiments import reference_for
-        from thesis_ctl.loading import load_robot
+        from thesis_ctl.experiments import load_arm, reference_for, resolve_controller
 
         if not self.controllers:
             raise ConfigError("sweep: no controllers given (--controllers ID,ID)")
@@ -159,7 +157,7 @@ class Grid:
             raise ConfigError(f"sweep: duration must be a number, got {self.duration!r}")
         if not self.duration > 0:
             raise ConfigError(f"sweep: duration must be > 0 s, got {self.duration!r}")
-        if not (
+        if self.dt is not None and not (
             isinstance(self.dt, (int, float))
             and math.isfinite(self.dt)
             and 0 < self.dt <= self.duration
@@ -167,47 +165,52 @@ class Grid:
             raise ConfigError(f"sweep: dt must be in (0, duration], got {self.dt!r}")
         if self.method not in METHODS:
             raise ConfigError(f"sweep: method must be one of {METHODS}, got {self.method!r}")
+        if isinstance(self.lock_joints, str):
+            from thesis_ctl.experiments import parse_lock_joints
+
+            self.lock_joints = parse_lock_joints(self.lock_joints)
         for law in self.controllers:
-            get(law)  # UnknownNameError naming the closest ids
+            resolve_controller(law)  # UnknownNameError naming the closest ids
         for robot in self.robots:
-            plant = load_robot(robot)
+            plant = load_arm(robot, self.lock_joints)
             reference_for(plant, self.trajectory, 0)  # a trajectory that does not fit fails now
         return self
 
     def runs(self) -> list[RunSpec]:
-        """Every run of the grid, in a stable order, without duplicates."""
-        from thesis_ctl.controllers import get
+        """Every run of the grid, in a stable order, without duplicates (a law without a
+        parameter estimate runs once with ``theta0="none"``)."""
+        from thesis_ctl.experiments import _locks_tuple, resolve_controller
 
+        locks = _locks_tuple(self.lock_joints)
         out: dict[str, RunSpec] = {}
         for law in self.controllers:
-            adaptive = bool(get(law).adaptive)
+            adaptive = bool(resolve_controller(law).adaptive)
             for robot in self.robots:
                 for noise in self.velocity_noise:
                     for th in self.theta0 if adaptive else ["none"]:
                         for seed in self.seeds:
                             spec = RunSpec(
-                                law,
-                                robot,
-                                float(noise),
-                                th,
-                                int(seed),
-                                float(self.duration),
-                                float(self.dt),
-                                self.trajectory,
-                                self.method,
+                                key="",
+                                robot=robot,
+                                law=law,
+                                trajectory=self.trajectory,
+                                duration=float(self.duration),
+                                dt=None if self.dt is None else float(self.dt),
+                                theta0=th,
+                                method=self.method,
+                                velocity_noise=float(noise),
+                                seed=int(seed),
+                                lock_joints=locks,
                             )
-                            out.setdefault(spec.key, spec)
+                            key = run_key(spec)
+                            out.setdefault(key, _with_key(spec, key))
         return list(out.values())
 
 
-def _split(text: str | None, cast=str) -> list | None:
-    if text is None:
-        return None
-    items = [x.strip() for x in text.split(",") if x.strip()]
-    try:
-        return [cast(x) for x in items]
-    except ValueError:
-        raise ConfigError(f"sweep: cannot read {text!r} as a comma list of numbers") from None
+def _with_key(spec: RunSpec, key: str) -> RunSpec:
+    from dataclasses import replace
+
+    return replace(spec, key=key)
 
 
 def _load_toml(path: str | os.PathLike) -> dict[str, Any]:
@@ -231,7 +234,7 @@ def _load_toml(path: str | os.PathLike) -> dict[str, Any]:
 
 
 def load_grid(
-    config: str | os.PathLike | None = None, overrides: dict[str, Any] | None = None
+    config: str | os.PathLike | None = None, overrides: Mapping[str, Any] | None = None
 ) -> Grid:
     """A validated :class:`Grid` from a TOML file and/or explicit values (which win)."""
     values: dict[str, Any] = {}
@@ -258,6 +261,7 @@ def load_grid(
                     "dt",
                     "trajectory",
                     "method",
+                    "lock_joints",
                 )
                 if k in values
             },
@@ -269,48 +273,39 @@ def load_grid(
     return grid.validate()
 
 
-# ----------------------------------------------------------------------------- one run
-def run_one(spec: RunSpec | dict) -> dict[str, Any]:
-    """Run one grid point; never raises: failures and divergences are rows.
-
-    Returns
-    -------
-    dict
-        ``key``, the coordinates, ``status``, ``error``, ``metrics`` (from
-        :func:`~thesis_ctl.metrics.thesis_metrics`, or None), ``n``, ``wall_time``, ``diverged_at``.
-    """
-    if isinstance(spec, dict):
-        spec = RunSpec(**spec)
-    row: dict[str, Any] = {"key": spec.key, **asdict(spec)}
-    t0 = time.perf_counter()
-    from thesis_ctl import experiments
-
-    outcome = experiments.run_one(
-        experiments.RunSpec(
-            key=spec.key,
-            robot=spec.robot,
-            law=spec.controller,
-            trajectory=spec.trajectory,
-            duration=spec.duration,
-            dt=spec.dt,
-            method=spec.method,
-            theta0=spec.theta0 if spec.theta0 in ("zero", "half", "true") else "zero",
-            velocity_noise=spec.velocity_noise,
-            seed=spec.seed,
-        )
-    )
-    row["metrics"] = outcome.metrics or None
-    row["n"] = len(outcome.metrics["tracking_error_pct"]) if outcome.metrics else None
-    if outcome.status == "diverged":
+# ----------------------------------------------------------------------------- rows
+def row_of(outcome: RunOutcome) -> dict[str, Any]:
+    """The ``rows.jsonl`` record of one outcome: ``key``, the coordinates, ``status``, ``error``
+    (the divergence cause or the exception's first line), ``metrics`` (from
+    :func:`~thesis_ctl.metrics.thesis_metrics`, or None), ``n``, ``wall_time``, ``diverged_at``."""
+    spec = outcome.spec
+    row: dict[str, Any] = {
+        "key": spec.key,
+        "controller": spec.law,
+        "robot": spec.robot,
+        "velocity_noise": spec.velocity_noise,
+        "theta0": spec.theta0,
+        "seed": spec.seed,
+        "duration": spec.duration,
+        "dt": outcome.dt if outcome.dt is not None else spec.dt,
+        "trajectory": spec.trajectory,
+        "method": spec.method,
+        "metrics": outcome.metrics or None,
+        "n": len(outcome.metrics["tracking_error_pct"]) if outcome.metrics else None,
+        "wall_time": outcome.wall_time,
+    }
+    if outcome.status == "diverged" and outcome.divergence:
         d = outcome.divergence
         row.update(status="diverged", error=str(d["cause"]), diverged_at=float(d["t"]))
     elif outcome.status == "ok":
         row.update(status="ok", error="", diverged_at=None)
     else:
         row.update(
-            status="error", error=outcome.error.splitlines()[0], metrics=None, diverged_at=None
+            status="error",
+            error=(outcome.error or "error").splitlines()[0],
+            metrics=None,
+            diverged_at=None,
         )
-    row["wall_time"] = time.perf_counter() - t0
     return row
 
 
@@ -318,7 +313,7 @@ def run_one(spec: RunSpec | dict) -> dict[str, Any]:
 def read_rows(out_dir: str | os.PathLike) -> list[dict[str, Any]]:
     """The rows recorded so far (a torn last line from an interruption is ignored)."""
     path = Path(out_dir) / ROWS_FILE
-    rows = []
+    rows: list[dict[str, Any]] = []
     if not path.exists():
         return rows
     with path.open("r", encoding="utf-8") as f:
@@ -374,9 +369,8 @@ def _table(rows: Sequence[dict[str, Any]]):
     import pandas as pd
 
     records = []
-    coords = [f for f in RunSpec.__dataclass_fields__]
     for row in rows:
-        rec = {k: row.get(k) for k in coords}
+        rec = {k: row.get(k) for k in COORDS}
         rec.update(
             status=row.get("status"),
             error=row.get("error") or "",
@@ -452,93 +446,7 @@ def summary_plot(df, out_dir: str | os.PathLike) -> Path | None:
     return _save(fig, Path(out_dir) / "summary.png")
 
 
-# ----------------------------------------------------------------------------- engines
-def _run_local(todo: list[RunSpec], workers: int, on_row) -> None:
-    if workers <= 1:
-        for spec in todo:
-            on_row(run_one(spec))
-        return
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    from concurrent.futures.process import BrokenProcessPool
-
-    ctx = mp.get_context("spawn")  # no inherited threads or Pinocchio state
-    retry: list[RunSpec] = []
-    # one BLAS/OpenMP thread per worker: N workers × the BLAS's default N threads oversubscribe
-    # the cores (measured: 2 workers took 2.4 × as long as 1 without this)
-    saved = {k: os.environ.get(k) for k in _THREAD_VARS}
-    for k in _THREAD_VARS:
-        os.environ[k] = "1"
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
-    try:
-        futures = {pool.submit(run_one, asdict(spec)): spec for spec in todo}
-        for fut in as_completed(futures):
-            try:
-                on_row(fut.result())
-            except BrokenProcessPool:
-                retry.append(futures[fut])
-    except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-    pool.shutdown(wait=True)
-    # a worker died (e.g. a crash inside a native library): re-run those alone, so only the
-    # run that kills its worker is reported as an error
-    for spec in retry:
-        with ProcessPoolExecutor(max_workers=1, mp_context=ctx) as single:
-            try:
-                on_row(single.submit(run_one, asdict(spec)).result())
-            except BrokenProcessPool:
-                row = {
-                    "key": spec.key,
-                    **asdict(spec),
-                    "status": "error",
-                    "metrics": None,
-                    "error": "the worker process died during this run",
-                    "wall_time": None,
-                    "diverged_at": None,
-                }
-                on_row(row)
-
-
-def _run_dask(todo: list[RunSpec], address, on_row, timeout: float = 30.0) -> None:
-    try:
-        from distributed import Client, as_completed
-    except ImportError:
-        raise ConfigError(
-            "sweep: --scheduler needs dask.distributed (pip install 'thesis_ctl[sweep]')"
-        ) from None
-    try:
-        client = Client(address, timeout=timeout, set_as_default=False)
-    except (OSError, TimeoutError) as exc:
-        raise ConfigError(f"sweep: cannot reach the Dask scheduler at {address}: {exc}") from None
-    try:
-        futures = client.map(run_one, [asdict(s) for s in todo], pure=False)
-        by_future = dict(zip(futures, todo, strict=True))
-        for fut in as_completed(futures, loop=client.loop):
-            try:
-                row = fut.result()
-            except Exception as exc:  # e.g. KilledWorker: the run took its worker down
-                spec = by_future[fut]
-                row = {
-                    "key": spec.key,
-                    **asdict(spec),
-                    "status": "error",
-                    "metrics": None,
-                    "error": f"{type(exc).__name__}: {exc}",
-                    "wall_time": None,
-                    "diverged_at": None,
-                }
-            on_row(row)
-    finally:
-        client.close()
-
-
+# ----------------------------------------------------------------------------- the sweep
 def run_sweep(
     grid: Grid,
     out_dir: str | os.PathLike,
@@ -575,20 +483,15 @@ def run_sweep(
     Returns
     -------
     dict
-        ``total``, ``skipped``, ``ran``, ``status`` counts, ``table`` path, ``plot`` path,
+        ``total``, ``skipped``, ``ran``, ``status`` counts of the runs made now,
+        ``table_status`` counts over the whole table, ``table`` path, ``plot`` path,
         ``wall_time``.
     """
     from thesis_ctl.result import atomic_write_text
 
     if fmt not in FORMATS:
         raise ConfigError(f"sweep: format must be one of {FORMATS}, got {fmt!r}")
-    out = Path(out_dir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ConfigError(f"cannot create output folder {str(out)!r}: {exc.strerror}") from None
-    if not os.access(out, os.W_OK):
-        raise ConfigError(f"output folder {str(out)!r} is not writable")
+    out = ensure_out_dir(out_dir)
     runs = grid.runs()
     done = {row.get("key") for row in read_rows(out)}
     todo = [s for s in runs if s.key not in done]
@@ -602,7 +505,8 @@ def run_sweep(
         bar = tqdm(total=len(todo), unit="run", dynamic_ncols=True, desc="sweep")
     counts: dict[str, int] = {}
 
-    def on_row(row: dict[str, Any]) -> None:
+    def on_outcome(outcome: RunOutcome) -> None:
+        row = row_of(outcome)
         log.append(row)
         counts[row["status"]] = counts.get(row["status"], 0) + 1
         if bar is not None:
@@ -611,11 +515,14 @@ def run_sweep(
 
     try:
         if todo:
-            if scheduler is not None:
-                address = getattr(scheduler, "scheduler_address", scheduler)
-                _run_dask(todo, address, on_row, scheduler_timeout)
-            else:
-                _run_local(todo, workers or os.cpu_count() or 1, on_row)
+            run_many(
+                todo,
+                workers=workers or os.cpu_count() or 1,
+                scheduler=scheduler,
+                progress=on_outcome,
+                resume=False,
+                scheduler_timeout=scheduler_timeout,
+            )
     finally:
         log.close()
         if bar is not None:
@@ -626,109 +533,16 @@ def run_sweep(
     rows = list({r["key"]: r for r in rows}.values())  # last one wins
     path, df = write_table(rows, out, fmt)
     png = summary_plot(df, out) if plot else None
+    table_status: dict[str, int] = {}
+    for r in rows:
+        table_status[r["status"]] = table_status.get(r["status"], 0) + 1
     return {
         "total": len(runs),
         "skipped": len(runs) - len(todo),
         "ran": len(todo),
         "status": counts,
+        "table_status": table_status,
         "table": str(path),
         "plot": str(png) if png else None,
         "wall_time": wall,
     }
-
-
-# ----------------------------------------------------------------------------- CLI
-def _nonneg_int(text: str) -> int:
-    try:
-        x = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if x < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
-    return x
-
-
-def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Add ``sweep`` to ``thesis-ctl``'s subcommands."""
-    p = subparsers.add_parser(
-        "sweep",
-        help="run a grid of simulations in parallel (local processes or a Dask cluster)",
-        description="Run laws × arms × velocity-noise levels × θ̂(0) × seeds in parallel; write "
-        "one tidy table (one row per run, failures included) and a summary plot. Re-running with "
-        "the same --out skips finished runs.",
-    )
-    p.add_argument("--config", metavar="TOML", help="grid file (flags override its keys)")
-    p.add_argument("--controllers", metavar="ID,ID", help="law ids (see `thesis-ctl list`)")
-    p.add_argument(
-        "--robots", metavar="SRC,SRC", help="bundled arms, URDF paths or example-robot-data names"
-    )
-    p.add_argument(
-        "--velocity-noise", metavar="S,S", help="velocity-noise σ levels, rad/s (default 0)"
-    )
-    p.add_argument(
-        "--theta0", metavar="T,T", help="θ̂(0) of adaptive laws: zero, half, true (default zero)"
-    )
-    p.add_argument("--seeds", metavar="N,N", help="noise / reference seeds (default 0)")
-    p.add_argument(
-        "--duration", type=float, metavar="S", help="simulated time per run, s (default 2)"
-    )
-    p.add_argument("--dt", type=float, metavar="S", help="integration step, s (default 0.001)")
-    p.add_argument(
-        "--trajectory",
-        metavar="SPEC",
-        help="reference (default: the arm's thesis signals, else sines)",
-    )
-    p.add_argument("--method", choices=METHODS, help="integrator (default rk4)")
-    p.add_argument(
-        "--out", metavar="DIR", default="sweep-results", help="output folder (default %(default)s)"
-    )
-    p.add_argument(
-        "--workers",
-        type=_nonneg_int,
-        metavar="N",
-        help="local worker processes (default: CPU count)",
-    )
-    p.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        help="run on a Dask distributed cluster, e.g. tcp://127.0.0.1:8786",
-    )
-    p.add_argument("--format", choices=FORMATS, default="csv", help="table format (default csv)")
-    p.add_argument("--no-plot", action="store_true", help="skip summary.png")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    p.set_defaults(func=cmd_sweep)
-    return p
-
-
-def cmd_sweep(args) -> int:
-    overrides = {
-        "controllers": _split(args.controllers),
-        "robots": _split(args.robots),
-        "velocity_noise": _split(args.velocity_noise, float),
-        "theta0": _split(args.theta0),
-        "seeds": _split(args.seeds, int),
-        "duration": args.duration,
-        "dt": args.dt,
-        "trajectory": args.trajectory,
-        "method": args.method,
-    }
-    grid = load_grid(args.config, overrides)
-    summary = run_sweep(
-        grid,
-        args.out,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        fmt=args.format,
-        progress=not args.json and sys.stderr.isatty(),
-        plot=not args.no_plot,
-    )
-    if args.json:
-        print(json.dumps(summary))
-        return 0
-    st = ", ".join(f"{v} {k}" for k, v in sorted(summary["status"].items())) or "nothing new"
-    print(
-        f"sweep: {summary['total']} runs ({summary['skipped']} already done, {summary['ran']} "
-        f"run: {st}) in {summary['wall_time']:.1f} s"
-    )
-    print(f"wrote {summary['table']}" + (f" and {summary['plot']}" if summary["plot"] else ""))
-    return 0

@@ -1,23 +1,65 @@
-"""``thesis-ctl reproduce`` and ``thesis-ctl compare`` (sub-commands of :mod:`thesis_ctl.cli`)."""
+"""``thesis-ctl compare`` (several laws on one arm) and ``thesis-ctl reproduce`` (the tables)."""
 
 from __future__ import annotations
 
 import json
 import sys
 import time
+from typing import Any
 
-from thesis_ctl.errors import ConfigError
-
-__all__ = ["add_parsers", "cmd_compare", "cmd_reproduce", "default_payload_frame"]
+from thesis_ctl.cli.common import (
+    CONTROLLER_HELP,
+    divergence_hint,
+    format_table,
+    nonnegative_float,
+    out_dir,
+    positive_float,
+    positive_int,
+)
+from thesis_ctl.cli.run import add_simulation_arguments, spec_from_args
+from thesis_ctl.errors import EXIT_DIVERGED, EXIT_INTERNAL, ConfigError
 
 TABLE_IDS = ["II", "III", "IV", "V", "VI", "VII", "VIII", "IX"]
 
+#: Law ids whose divergence in ``reproduce`` is documented and expected (the printed
+#: adaptation 3.6 of ``accel_printed`` exists to show the printed law failing). The reproduce
+#: module may refine this with a function ``expected_failure(outcome) -> bool``.
+EXPECTED_DIVERGING_LAWS = ("accel_printed",)
+
+
+def exit_code(outcomes) -> int:
+    """1 if any run raised, else 3 if any diverged, else 0."""
+    statuses = {o.status for o in outcomes}
+    if "error" in statuses:
+        return EXIT_INTERNAL
+    return EXIT_DIVERGED if "diverged" in statuses else 0
+
+
+# ----------------------------------------------------------------------------- reproduce
+def _expected_failure(outcome) -> bool:
+    return outcome.status == "diverged" and outcome.spec.law in EXPECTED_DIVERGING_LAWS
+
+
+def unexpected_failures(results) -> list:
+    """The outcomes of ``reproduce(...)`` that did not finish cleanly and are not documented
+    as expected (``thesis_ctl.reproduce.expected_failure`` if it exists, else
+    :data:`EXPECTED_DIVERGING_LAWS`)."""
+    from thesis_ctl import reproduce as rp
+
+    expected = getattr(rp, "expected_failure", None) or _expected_failure
+    return [
+        o
+        for r in results.values()
+        for o in [*r.coarse.values(), *r.fine.values()]
+        if o.status != "ok" and not expected(o)
+    ]
+
 
 def cmd_reproduce(args) -> int:
-    from thesis_ctl.cli import _out_dir
     from thesis_ctl.reproduce import reproduce
 
-    out = _out_dir(args.out)
+    out = out_dir(args.out)
+    assert out is not None
     kwargs = {} if not args.table else {"tables": args.table}
     t0 = time.perf_counter()
     results = reproduce(
@@ -30,19 +72,33 @@ def cmd_reproduce(args) -> int:
     )
     wall = time.perf_counter() - t0
     bad = [
-        o.spec.key
+        o
         for r in results.values()
         for o in [*r.coarse.values(), *r.fine.values()]
         if o.status != "ok"
     ]
+    unexpected = unexpected_failures(results)
     print(
         f"reproduced Table(s) {', '.join(results)} in {wall:.1f} s"
         + (f"; {len(bad)} run(s) did not finish cleanly (see the report)" if bad else "")
+        + (f", {len(unexpected)} of them unexpectedly" if unexpected else "")
     )
     print(f"report: {out / 'reproduction.md'} (with reproduction.json, reproduction.csv, figures/)")
-    return 0
+    for o in unexpected:
+        why = (
+            (o.error or "").splitlines()[0]
+            if o.status == "error"
+            else (
+                f"diverged at t = {o.divergence['t']:.4g} s: {o.divergence['cause']}"
+                if o.divergence
+                else o.status
+            )
+        )
+        print(f"thesis-ctl: {o.spec.key}: {why}", file=sys.stderr)
+    return exit_code(unexpected)
 
 
+# ----------------------------------------------------------------------------- compare
 def default_payload_frame(robot) -> str:
     """``payload`` if the arm has such a link, else the last body frame of the chain."""
     import pinocchio as pin
@@ -58,20 +114,19 @@ def default_payload_frame(robot) -> str:
 
 
 def cmd_compare(args) -> int:
-    from thesis_ctl.cli import _format_table, _out_dir
-    from thesis_ctl.controllers import get
-    from thesis_ctl.experiments import RunSpec, reference_for, run_many
-    from thesis_ctl.loading import load_robot
+    from dataclasses import replace
+
+    from thesis_ctl.experiments import load_arm, reference_for, resolve_controller, run_many
     from thesis_ctl.metrics import METRIC_LABELS
 
-    out = _out_dir(args.out)
-    laws = [x.strip() for x in args.controllers.split(",") if x.strip()]
+    out = out_dir(args.out)
+    laws = list(dict.fromkeys(x.strip() for x in args.controllers.split(",") if x.strip()))
     if not laws:
         raise ConfigError("--controllers needs at least one law id")
     for law in laws:
-        get(law)  # an unknown id fails here, before anything runs
-    robot = load_robot(args.robot)
-    spec = reference_for(robot, args.trajectory, args.seed).name  # a bad spec fails here
+        resolve_controller(law)  # an unknown id or a bad MODULE:CLASS fails here
+    robot = load_arm(args.robot, args.lock_joints)
+    ref_name = reference_for(robot, args.trajectory, args.seed).name  # a bad spec fails here
     payload = None
     if args.payload is not None:
         frame = args.payload_frame or default_payload_frame(robot)
@@ -79,19 +134,9 @@ def cmd_compare(args) -> int:
         payload = (args.payload, frame)
     save = None if out is None else str(out / "runs")
     specs = [
-        RunSpec(
-            key=law,
-            robot=args.robot,
-            law=law,
-            trajectory=args.trajectory,
-            duration=args.duration,
-            dt=args.dt if args.dt is not None else get(law).recommended_dt,
-            theta0=args.theta0,
-            velocity_noise=args.velocity_noise,
-            seed=args.seed,
+        replace(
+            spec_from_args(args, key=law, law=law, keep_result=out is not None, save=save),
             payload=payload,
-            save=save,
-            record_every=max(1, round(1e-3 / (args.dt or get(law).recommended_dt))),
         )
         for law in laws
     ]
@@ -105,16 +150,22 @@ def cmd_compare(args) -> int:
         "velocity_observation_error",
         "rms_tracking_error",
     ]
-    records = [
+    records: list[dict[str, Any]] = [
         {
             "controller": o.spec.law,
             "status": o.status,
             "error": o.error,
             "divergence": o.divergence,
+            "dt": o.dt,
             "metrics": o.metrics,
         }
         for o in outcomes
     ]
+    for rec, o in zip(records, outcomes, strict=True):
+        if o.divergence:
+            hint = divergence_hint(o.divergence["cause"], dt=o.dt, robot=args.robot, law=o.spec.law)
+            if hint:
+                rec["divergence"] = {**o.divergence, "hint": hint}
     if args.json:
         print(json.dumps(records))
     else:
@@ -122,7 +173,7 @@ def cmd_compare(args) -> int:
         if payload:
             extra += f", plant payload {payload[0]:g} kg at {payload[1]!r} (unknown to the laws)"
         print(
-            f"{robot.name}, reference {spec}, {args.duration:g} s, "
+            f"{robot.name}, reference {ref_name}, {args.duration:g} s, "
             + (f"dt = {args.dt:g} s" if args.dt else "dt = each law's recommended step")
             + f", θ̂(0) = {args.theta0}{extra}"
         )
@@ -136,18 +187,22 @@ def cmd_compare(args) -> int:
                 vals = o.metrics.get(k)
                 cells.append("—" if not vals else f"{max(vals):.4g}")
             rows.append(cells)
-        print(_format_table(header, rows))
-        for o in outcomes:
+        print(format_table(header, rows))
+        for rec, o in zip(records, outcomes, strict=True):
             if o.status == "error":
-                print(f"  {o.spec.law}: {o.error.splitlines()[0]}")
+                print(f"  {o.spec.law}: {(o.error or '').splitlines()[0]}")
             elif o.status == "diverged":
-                d = o.divergence
-                print(f"  {o.spec.law}: diverged at t = {d['t']:.4g} s: {d['cause']}")
+                d = rec["divergence"]
+                print(
+                    f"  {o.spec.law}: diverged at t = {d['t']:.4g} s: {d['cause']}"
+                    + (f"; {d['hint']}" if d.get("hint") else "")
+                )
     if out is not None:
         from thesis_ctl.plots import overlay_figure
-        from thesis_ctl.result import SimulationResult, atomic_write_text
+        from thesis_ctl.result import atomic_write_text
 
-        runs = {o.spec.law: SimulationResult.load(o.result_path) for o in outcomes if o.result_path}
+        runs = {o.spec.law: o.load_result() for o in outcomes if o.status != "error"}
+        runs = {k: r for k, r in runs.items() if r is not None}
         written = []
         for qty in ("e_pct", "ed", "x2_tilde"):
             try:
@@ -159,16 +214,18 @@ def cmd_compare(args) -> int:
         atomic_write_text(out / "compare.json", json.dumps(records, indent=1))
         if not args.json:
             print(f"wrote {out}/compare.json and " + ", ".join(p.name for p in written))
-    return 0
+    return exit_code(outcomes)
 
 
-def add_parsers(sub, positive_float, nonnegative_float) -> None:
+def add_parsers(sub) -> None:
     """Add ``reproduce`` and ``compare`` to the CLI's sub-parsers."""
     p = sub.add_parser(
         "reproduce",
         help="run every simulation behind the thesis's Tables II–IX; write the report",
         description="Reproduce Tables II–IX: printed beside measured, with a step-size check, "
-        "the claims each table makes, figures, CSV and JSON.",
+        "the claims each table makes, figures, CSV and JSON. Re-running with the same --out "
+        "reuses every finished run (delete the folder to redo them). Exit code 3 if a run "
+        "diverged that is not documented as expected (accel_printed's are), 1 if one failed.",
     )
     p.add_argument(
         "--table",
@@ -184,7 +241,9 @@ def add_parsers(sub, positive_float, nonnegative_float) -> None:
         metavar="DIR",
         help="output folder (default ./reproduction)",
     )
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    p.add_argument(
+        "--workers", type=positive_int, default=None, help="worker processes (default: cores)"
+    )
     p.add_argument(
         "--duration-scale",
         type=positive_float,
@@ -200,28 +259,21 @@ def add_parsers(sub, positive_float, nonnegative_float) -> None:
     p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser(
-        "compare", help="several laws on one arm: one table of metrics and overlay plots"
+        "compare",
+        help="several laws on one arm: one table of metrics and overlay plots",
+        description="Several laws on one arm: one table of metrics and overlay plots. Exit "
+        "code 3 if any run diverged, 1 if one failed. Re-running with the same --out reuses "
+        "the finished runs.",
     )
-    p.add_argument(
-        "--robot", required=True, help="URDF path, bundled arm or example-robot-data name"
+    add_simulation_arguments(
+        p, dt_help="integration step in s (default: each law's recommended step)"
     )
     p.add_argument(
         "--controllers",
         required=True,
         metavar="ID,ID,...",
-        help="comma-separated law ids (see `thesis-ctl list`)",
+        help="comma-separated laws; each a " + CONTROLLER_HELP,
     )
-    p.add_argument("--trajectory", metavar="SPEC", help="as for `run` (default: thesis/sines)")
-    p.add_argument("--duration", type=positive_float, default=5.0, metavar="S")
-    p.add_argument(
-        "--dt",
-        type=positive_float,
-        default=None,
-        metavar="S",
-        help="integration step in s (default: each law's recommended step)",
-    )
-    p.add_argument("--theta0", choices=["zero", "half", "true"], default="zero")
-    p.add_argument("--velocity-noise", type=nonnegative_float, default=0.0, metavar="SIGMA")
     p.add_argument(
         "--payload",
         type=nonnegative_float,
@@ -234,8 +286,9 @@ def add_parsers(sub, positive_float, nonnegative_float) -> None:
         metavar="FRAME",
         help="where the payload sits (default: the 'payload' link, else the last link)",
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of noise and generic references")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    p.add_argument(
+        "--workers", type=positive_int, default=None, help="worker processes (default: cores)"
+    )
     p.add_argument("--out", metavar="DIR", help="write compare.json and overlay figures here")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
     p.set_defaults(func=cmd_compare)
