@@ -11,7 +11,7 @@ import sys
 import pytest
 
 from thesis_ctl.cli import main, parse_set
-from thesis_ctl.errors import ConfigError
+from thesis_ctl.errors import EXIT_DIVERGED, ConfigError
 
 
 def run_cli(capsys, *argv):
@@ -281,3 +281,201 @@ def test_console_script_is_installed_and_runs():
     assert proc.returncode == 2 and proc.stderr.startswith("thesis-ctl: error:")
     proc = subprocess.run([exe, "--help"], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0 and "crosscheck" in proc.stdout
+
+
+# ----------------------------------------------------------------------------- user laws
+USER_LAWS = '''
+import numpy as np
+import pinocchio as pin
+
+from thesis_ctl.controllers import Controller
+
+
+class InverseDynamics(Controller):
+    """tau = M(q)(rdd - 20 e' - 100 e) + C(q, v) v + g(q): e'' + 20 e' + 100 e = 0."""
+
+    id = "user_inverse_dynamics"
+    measures = ("q", "v")
+
+    def calc(self, t, z, meas, ref):
+        r, rd, rdd = ref
+        a = rdd - 20.0 * (meas.v - rd) - 100.0 * (meas.q - r)
+        return pin.rnea(self.robot.model, self.robot.data, meas.q, meas.v, a), np.zeros(0)
+
+
+class Blowup(Controller):
+    """A law that throws the arm: tau = 1e7 (r - q)."""
+
+    id = "user_blowup"
+    measures = ("q",)
+
+    def calc(self, t, z, meas, ref):
+        return 1e7 * (ref[0] - meas.q), np.zeros(0)
+
+
+NOT_A_LAW = 42
+'''
+
+
+@pytest.fixture
+def user_laws(tmp_path, monkeypatch):
+    (tmp_path / "my_laws.py").write_text(USER_LAWS)
+    monkeypatch.syspath_prepend(str(tmp_path))  # spawned workers inherit sys.path
+    yield tmp_path
+    sys.modules.pop("my_laws", None)
+
+
+def test_user_law_on_run_compare_and_sweep(user_laws, capsys):
+    law = "my_laws:InverseDynamics"
+    code, out, _ = run_cli(
+        capsys, "run", "--robot", "thesis_2dof_vertical", "--controller", law,
+        "--duration", "0.3", "--json",
+    )  # fmt: skip
+    data = json.loads(out)
+    # exact model, e(0) = ė(0) = 0: e'' + 20 e' + 100 e = 0 keeps e = 0 up to rounding
+    assert code == 0 and data["controller"] == "user_inverse_dynamics"
+    assert max(data["metrics"]["tracking_error_pct"]) < 1e-6
+    code, out, _ = run_cli(
+        capsys, "compare", "--robot", "thesis_2dof_vertical", "--controllers",
+        f"{law},pd_gravity", "--duration", "0.2", "--workers", "2", "--json",
+    )  # fmt: skip
+    records = json.loads(out)
+    assert code == 0 and [r["status"] for r in records] == ["ok", "ok"]
+    assert records[0]["controller"] == law
+    assert max(records[0]["metrics"]["tracking_error_pct"]) < 1e-6
+    code, out, _ = run_cli(
+        capsys, "sweep", "--robots", "thesis_2dof_vertical", "--controllers", law,
+        "--seeds", "0,1", "--velocity-noise", "0.01", "--duration", "0.1", "--workers", "2",
+        "--out", str(user_laws / "sweep"), "--no-plot", "--json",
+    )  # fmt: skip
+    summary = json.loads(out)
+    assert code == 0 and summary["status"] == {"ok": 2}
+
+
+@pytest.mark.parametrize(
+    ("law", "message"),
+    [
+        ("my_laws:Nope", "has no attribute 'Nope'"),
+        ("my_laws:NOT_A_LAW", "not a subclass of thesis_ctl.controllers.Controller"),
+        ("os:path", "not a subclass"),
+        ("no_such_module_xyz:Law", "cannot import 'no_such_module_xyz'"),
+        ("my_laws:", "MODULE:CLASS"),
+    ],
+)
+def test_bad_user_law_is_one_line(user_laws, capsys, law, message):
+    for argv in (
+        ["run", "--robot", "thesis_2dof_vertical", "--controller", law],
+        ["compare", "--robot", "thesis_2dof_vertical", "--controllers", f"pd_gravity,{law}"],
+        ["sweep", "--robots", "thesis_2dof_vertical", "--controllers", law, "--out",
+         str(user_laws / "s")],
+    ):  # fmt: skip
+        code, out, err = run_cli(capsys, *argv)
+        assert code == 2 and out == "" and err.count("\n") == 1, (argv, err)
+        assert err.startswith("thesis-ctl: error: ") and message in err, err
+
+
+def test_user_law_from_the_current_directory_in_the_console_script(tmp_path):
+    (tmp_path / "my_laws.py").write_text(USER_LAWS)
+    exe = shutil.which("thesis-ctl") or os.path.join(os.path.dirname(sys.executable), "thesis-ctl")
+    proc = subprocess.run(
+        [exe, "run", "--robot", "thesis_2dof_vertical", "--controller",
+         "my_laws:InverseDynamics", "--duration", "0.05", "--json"],
+        capture_output=True, text=True, timeout=120, cwd=tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["controller"] == "user_inverse_dynamics"
+
+
+# ----------------------------------------------------------------------------- exit codes
+def test_a_diverged_run_exits_3_and_says_what_to_try(capsys):
+    argv = ["run", "--robot", "panda", "--controller", "computed_torque", "--set", "Kp=1e8"]
+    code, out, err = run_cli(capsys, *argv, "--dt", "0.01", "--json")
+    assert code == EXIT_DIVERGED == 3
+    data = json.loads(out)
+    assert data["diverged"] is True and data["divergence"]["cause"]
+    assert "--dt 0.001" in data["divergence"]["hint"] and "--dt 0.001" in err
+    code, out, err = run_cli(capsys, *argv, "--dt", "0.01")
+    assert code == 3 and "DIVERGED at t = " in out
+
+
+def test_compare_and_sweep_exit_3_when_any_run_diverged(user_laws, capsys):
+    code, out, _ = run_cli(
+        capsys, "compare", "--robot", "thesis_2dof_vertical", "--controllers",
+        "pd_gravity,my_laws:Blowup", "--duration", "0.2", "--workers", "1", "--json",
+    )  # fmt: skip
+    assert code == 3
+    records = json.loads(out)
+    assert [r["status"] for r in records] == ["ok", "diverged"]
+    assert records[1]["divergence"]["cause"] and records[1]["divergence"]["t"] < 0.2
+    argv = ["sweep", "--robots", "thesis_2dof_vertical", "--controllers", "my_laws:Blowup",
+            "--duration", "0.1", "--workers", "1", "--out", str(user_laws / "s"),
+            "--no-plot"]  # fmt: skip
+    code, out, err = run_cli(capsys, *argv)
+    assert code == 3 and "1 diverged" in err
+    assert run_cli(capsys, *argv)[0] == 3  # resumed: the table still holds the divergence
+
+
+def test_reproduce_exit_code_counts_only_unexpected_failures():
+    from thesis_ctl.cli.compare import exit_code, unexpected_failures
+    from thesis_ctl.experiments import RunOutcome, RunSpec
+    from thesis_ctl.reproduce import TableResult
+    from thesis_ctl.thesis_tables import TABLES
+
+    def outcome(law, status):
+        spec = RunSpec(key=law, robot="thesis_3dof", law=law, trajectory="ABC", duration=1, dt=1)
+        return RunOutcome(spec, status)
+
+    res = TableResult(TABLES["II"], 1.0, 1e-3, {"a": outcome("accel_printed", "diverged")}, {})
+    assert exit_code(unexpected_failures({"II": res})) == 0
+    res.fine["b"] = outcome("whitcomb", "diverged")
+    assert exit_code(unexpected_failures({"II": res})) == 3
+    res.fine["c"] = outcome("accel_printed", "error")
+    assert exit_code(unexpected_failures({"II": res})) == 1
+
+
+# ----------------------------------------------------------------------------- lock joints
+def test_lock_joints(capsys):
+    from thesis_ctl.experiments import load_arm
+
+    argv = ["run", "--robot", "ur5", "--controller", "pd_gravity", "--duration", "0.02"]
+    code, out, _ = run_cli(capsys, *argv, "--json", "--lock-joints", "wrist_3_joint")
+    assert code == 0 and len(json.loads(out)["metrics"]["tracking_error_pct"]) == 5
+    code, _, err = run_cli(capsys, *argv, "--lock-joints", "wrist_9_joint")
+    assert code == 2 and "'wrist_9_joint'" in err and err.count("\n") == 1
+    robot = load_arm("ur5", {"wrist_3_joint": 0.0, "wrist_2_joint": None})
+    assert robot.n == 4 and robot.locked_joints["wrist_3_joint"] == 0.0
+
+
+def test_parse_lock_joints():
+    from thesis_ctl.cli.common import parse_lock_joints
+
+    assert parse_lock_joints("a, b=0.5,c=-1e-1") == {"a": None, "b": 0.5, "c": -0.1}
+    assert parse_lock_joints("") == {}
+    for bad in ("a,a", "=1", "a=x", "a=inf"):
+        with pytest.raises(ConfigError, match="--lock-joints"):
+            parse_lock_joints(bad)
+
+
+# ----------------------------------------------------------------------------- SIGKILL
+def test_reproduce_killed_mid_run_resumes_to_the_uninterrupted_report(tmp_path):
+    from tests.test_sweep import _thesis_ctl, kill_when, no_temporaries
+
+    argv = [_thesis_ctl(), "reproduce", "--table", "VII", "--tables-only",
+            "--duration-scale", "0.05", "--workers", "1"]  # fmt: skip
+    killed = tmp_path / "killed"
+    runs = killed / "runs"
+
+    def one_run_done():
+        return runs.is_dir() and any(runs.glob("*.json"))
+
+    assert kill_when([*argv, "--out", str(killed)], one_run_done), "finished before the kill"
+    done = {p.name: p.read_bytes() for p in runs.glob("*.json")}
+    assert done and not (killed / "reproduction.csv").exists()
+    subprocess.run([*argv, "--out", str(killed)], check=True, capture_output=True, timeout=300)
+    for name, data in done.items():  # not redone: the outcome (with its wall time) is kept
+        assert (runs / name).read_bytes() == data
+    assert len(list(runs.glob("*.json"))) == len(list(runs.glob("*.npz"))) > len(done)
+    assert no_temporaries(killed)
+    whole = tmp_path / "whole"
+    subprocess.run([*argv, "--out", str(whole)], check=True, capture_output=True, timeout=300)
+    assert (killed / "reproduction.csv").read_text() == (whole / "reproduction.csv").read_text()

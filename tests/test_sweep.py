@@ -215,3 +215,70 @@ def test_unreachable_scheduler_is_a_config_error(tmp_path):
         run_sweep(
             grid, tmp_path, scheduler="tcp://127.0.0.1:9", progress=False, scheduler_timeout=2
         )
+
+
+# ----------------------------------------------------------------------------- SIGKILL
+def _thesis_ctl():
+    import os
+    import shutil
+    import sys
+
+    return shutil.which("thesis-ctl") or os.path.join(os.path.dirname(sys.executable), "thesis-ctl")
+
+
+def kill_when(argv, ready, timeout=120.0):
+    """Start ``argv`` in its own process group; SIGKILL the group as soon as ``ready()``.
+
+    Returns True if it was killed while still running (False: it finished first).
+    """
+    import os
+    import signal
+    import subprocess
+    import time
+
+    proc = subprocess.Popen(
+        argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
+    try:
+        t_end = time.monotonic() + timeout
+        while time.monotonic() < t_end and proc.poll() is None and not ready():
+            time.sleep(0.005)
+        running = proc.poll() is None
+        if running:
+            os.killpg(proc.pid, signal.SIGKILL)
+        return running
+    finally:
+        proc.wait(timeout=60)
+
+
+def no_temporaries(folder):
+    return [p for p in folder.rglob("*") if p.name.endswith(".tmp")] == []
+
+
+def test_a_sweep_killed_mid_run_resumes_to_the_uninterrupted_table(tmp_path):
+    argv = [
+        _thesis_ctl(), "sweep", "--robots", ARM, "--controllers", "computed_torque,berghuis",
+        "--velocity-noise", "0.01", "--seeds", ",".join(map(str, range(8))),
+        "--duration", "0.5", "--workers", "1", "--no-plot",
+    ]  # fmt: skip
+    killed = tmp_path / "killed"
+    log = killed / ROWS_FILE
+
+    def two_rows():
+        return log.exists() and log.read_bytes().count(b"\n") >= 2
+
+    assert kill_when([*argv, "--out", str(killed)], two_rows), "finished before the kill"
+    before = log.read_bytes()
+    finished = before[: before.rfind(b"\n") + 1]
+    assert 2 <= finished.count(b"\n") < 16 and not (killed / "results.csv").exists()
+    import subprocess
+
+    subprocess.run([*argv, "--out", str(killed)], check=True, capture_output=True, timeout=300)
+    after = log.read_bytes()
+    assert after.startswith(finished)  # the finished runs were kept, not redone
+    assert after.count(b"\n") == 16 and after.endswith(b"\n")
+    assert len(read_rows(killed)) == 16 and no_temporaries(killed)
+    subprocess.run([*argv, "--out", str(tmp_path / "whole")], check=True, timeout=300)
+    a = pd.read_csv(killed / "results.csv").drop(columns="wall_time")
+    b = pd.read_csv(tmp_path / "whole" / "results.csv").drop(columns="wall_time")
+    pd.testing.assert_frame_equal(a, b)

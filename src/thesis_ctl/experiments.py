@@ -46,6 +46,7 @@ __all__ = [
     "parse_lock_joints",
     "pinned_threads",
     "reference_for",
+    "remove_stale_temporaries",
     "resolve_controller",
     "run_many",
     "run_one",
@@ -238,6 +239,24 @@ def ensure_out_dir(path: str | os.PathLike) -> Path:
     if not os.access(p, os.W_OK):
         raise ConfigError(f"output folder {str(p)!r} is not writable")
     return p
+
+
+def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
+    """Delete the temporary files an atomic write killed mid-way left in ``folder``
+    (``.NAME.*.tmp``, see :func:`thesis_ctl.result.atomic_write_bytes`); return them.
+
+    Called when a command starts writing into an existing output folder, so a run killed with
+    SIGKILL leaves nothing half-written behind once it is run again. Two commands writing
+    into one folder at the same time are not supported.
+    """
+    p = Path(folder)
+    if not p.is_dir():
+        return []
+    stale = [f for f in p.glob(".*.tmp") if f.is_file()]
+    for f in stale:
+        with contextlib.suppress(OSError):
+            f.unlink()
+    return stale
 
 
 # ----------------------------------------------------------------------------- the spec
@@ -540,6 +559,9 @@ def run_many(
         In the order of ``specs``.
     """
     specs = list(specs)
+    if resume:
+        for folder in {s.save for s in specs if s.save is not None}:
+            remove_stale_temporaries(folder)
     out: list[RunOutcome | None] = [None] * len(specs)
     todo: list[int] = []
     for i, spec in enumerate(specs):

@@ -61,7 +61,13 @@ from pathlib import Path
 from typing import Any
 
 from thesis_ctl.errors import ConfigError
-from thesis_ctl.experiments import RunOutcome, RunSpec, ensure_out_dir, run_many
+from thesis_ctl.experiments import (
+    RunOutcome,
+    RunSpec,
+    ensure_out_dir,
+    remove_stale_temporaries,
+    run_many,
+)
 
 __all__ = [
     "COORDS",
@@ -337,13 +343,15 @@ class _RowLog:
         self.f = self.path.open("a", encoding="utf-8")
 
     def _repair(self) -> None:
-        # an interrupted write can leave a last line without its newline: end it, so the next
-        # row starts on a line of its own (the torn line itself is then skipped by read_rows)
+        # an interrupted write can leave a last line without its newline: cut it off (that
+        # run is not recorded, so it runs again)
         if self.path.exists() and self.path.stat().st_size > 0:
             with self.path.open("rb+") as f:
-                f.seek(-1, os.SEEK_END)
-                if f.read(1) != b"\n":
-                    f.write(b"\n")
+                data = f.read()
+                if not data.endswith(b"\n"):
+                    f.truncate(data.rfind(b"\n") + 1)
+                    f.flush()
+                    os.fsync(f.fileno())
 
     def append(self, row: dict[str, Any]) -> None:
         self.f.write(json.dumps(_jsonable(row), allow_nan=True) + "\n")
@@ -492,6 +500,7 @@ def run_sweep(
     if fmt not in FORMATS:
         raise ConfigError(f"sweep: format must be one of {FORMATS}, got {fmt!r}")
     out = ensure_out_dir(out_dir)
+    remove_stale_temporaries(out)
     runs = grid.runs()
     done = {row.get("key") for row in read_rows(out)}
     todo = [s for s in runs if s.key not in done]

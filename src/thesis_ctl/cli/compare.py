@@ -56,10 +56,13 @@ def unexpected_failures(results) -> list:
 
 
 def cmd_reproduce(args) -> int:
+    from thesis_ctl.experiments import remove_stale_temporaries
     from thesis_ctl.reproduce import reproduce
 
     out = out_dir(args.out)
     assert out is not None
+    for folder in (out, out / "figures", out / "runs"):  # what a killed earlier run left
+        remove_stale_temporaries(folder)
     kwargs = {} if not args.table else {"tables": args.table}
     t0 = time.perf_counter()
     results = reproduce(
@@ -120,6 +123,10 @@ def cmd_compare(args) -> int:
     from thesis_ctl.metrics import METRIC_LABELS
 
     out = out_dir(args.out)
+    if out is not None:
+        from thesis_ctl.experiments import remove_stale_temporaries
+
+        remove_stale_temporaries(out)
     laws = list(dict.fromkeys(x.strip() for x in args.controllers.split(",") if x.strip()))
     if not laws:
         raise ConfigError("--controllers needs at least one law id")
