@@ -82,17 +82,6 @@ def positive_int(text: str) -> int:
     return x
 
 
-def nonnegative_int(text: str) -> int:
-    """An integer >= 0."""
-    try:
-        x = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if x < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
-    return x
-
-
 def parse_set(items: Sequence[str]) -> dict[str, Any]:
     """``NAME=VALUE`` pairs: a number, a comma list ``65,50,25`` or a JSON array/matrix."""
     out: dict[str, Any] = {}
@@ -151,7 +140,7 @@ def add_robot_arguments(p: argparse.ArgumentParser, *, required: bool = True, pl
 
 CONTROLLER_HELP = (
     "law id (see `thesis-ctl list`) or MODULE:CLASS, a Controller subclass of your own "
-    "(docs/writing-a-law.md)"
+    "(thesis_ctl.controllers.Controller)"
 )
 
 
