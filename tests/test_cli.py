@@ -416,21 +416,24 @@ def test_compare_and_sweep_exit_3_when_any_run_diverged(user_laws, capsys):
 
 
 def test_reproduce_exit_code_counts_only_unexpected_failures():
-    from thesis_ctl.cli.compare import exit_code, unexpected_failures
+    from thesis_ctl.cli.compare import exit_code, run_problems
     from thesis_ctl.experiments import RunOutcome, RunSpec
     from thesis_ctl.reproduce import TableResult
     from thesis_ctl.thesis_tables import TABLES
 
     def outcome(law, status):
         spec = RunSpec(key=law, robot="thesis_3dof", law=law, trajectory="ABC", duration=1, dt=1)
-        return RunOutcome(spec, status)
+        return RunOutcome(spec, status, divergence={"t": 0.5, "cause": "x"})
 
-    res = TableResult(TABLES["II"], 1.0, 1e-3, {"a": outcome("accel_printed", "diverged")}, {})
-    assert exit_code(unexpected_failures({"II": res})) == 0
-    res.fine["b"] = outcome("whitcomb", "diverged")
-    assert exit_code(unexpected_failures({"II": res})) == 3
-    res.fine["c"] = outcome("accel_printed", "error")
-    assert exit_code(unexpected_failures({"II": res})) == 1
+    # the documented divergence: Table II, accel_printed from ½θ* on the cosine signals
+    res = TableResult(TABLES["II"], 1.0, 1e-3, {}, {})
+    res.coarse["cosine/half/accel_printed"] = outcome("accel_printed", "diverged")
+    expected, failures = run_problems({"II": res})
+    assert len(expected) == 1 and exit_code(failures) == 0
+    res.fine["cosine/half/whitcomb"] = outcome("whitcomb", "diverged")
+    assert exit_code(run_problems({"II": res})[1]) == 3
+    res.fine["exponential/half/whitcomb"] = outcome("whitcomb", "error")
+    assert exit_code(run_problems({"II": res})[1]) == 1
 
 
 # ----------------------------------------------------------------------------- lock joints

@@ -15,8 +15,8 @@ string travels in the spec and each worker imports it itself.
 
 Resuming: a spec with ``save=DIR`` writes ``DIR/<key>.npz`` (the result) and then
 ``DIR/<key>.json`` (the outcome, with the spec), each atomically. A later :func:`run_many` with
-an identical spec finds that outcome and does not run it again, so a killed ``reproduce`` or
-``compare`` resumes where it stopped; delete the folder to redo everything.
+an identical spec finds that outcome and does not run it again (``resume=True``, the default),
+so a killed ``reproduce`` resumes where it stopped; delete the folder to redo everything.
 """
 
 from __future__ import annotations

@@ -23,36 +23,49 @@ TABLE_IDS = ["II", "III", "IV", "V", "VI", "VII", "VIII", "IX"]
 
 #: Law ids whose divergence in ``reproduce`` is documented and expected (the printed
 #: adaptation 3.6 of ``accel_printed`` exists to show the printed law failing). The reproduce
-#: module may refine this with a function ``expected_failure(outcome) -> bool``.
+#: module refines this with ``run_problems(results) -> (expected, failures)`` where it has one.
 EXPECTED_DIVERGING_LAWS = ("accel_printed",)
 
 
 def exit_code(outcomes) -> int:
-    """1 if any run raised, else 3 if any diverged, else 0."""
-    statuses = {o.status for o in outcomes}
+    """1 if any run raised, else 3 if any diverged, else 0 (outcomes or problem dicts)."""
+    statuses = {o["status"] if isinstance(o, dict) else o.status for o in outcomes}
     if "error" in statuses:
         return EXIT_INTERNAL
     return EXIT_DIVERGED if "diverged" in statuses else 0
 
 
 # ----------------------------------------------------------------------------- reproduce
-def _expected_failure(outcome) -> bool:
-    return outcome.status == "diverged" and outcome.spec.law in EXPECTED_DIVERGING_LAWS
-
-
-def unexpected_failures(results) -> list:
-    """The outcomes of ``reproduce(...)`` that did not finish cleanly and are not documented
-    as expected (``thesis_ctl.reproduce.expected_failure`` if it exists, else
-    :data:`EXPECTED_DIVERGING_LAWS`)."""
+def run_problems(results) -> tuple[list[dict], list[dict]]:
+    """(expected, failures): the runs of ``reproduce(...)`` that did not finish cleanly, split
+    into documented divergences and everything else — ``thesis_ctl.reproduce.run_problems``
+    where it exists, else :data:`EXPECTED_DIVERGING_LAWS` decides."""
     from thesis_ctl import reproduce as rp
 
-    expected = getattr(rp, "expected_failure", None) or _expected_failure
-    return [
-        o
-        for r in results.values()
-        for o in [*r.coarse.values(), *r.fine.values()]
-        if o.status != "ok" and not expected(o)
-    ]
+    hook = getattr(rp, "run_problems", None)
+    if hook is not None:
+        return hook(results)
+    expected: list[dict] = []
+    failures: list[dict] = []
+    for t, res in results.items():
+        for step, outcomes in (("dt", res.coarse), ("dt/2", res.fine)):
+            for key, o in outcomes.items():
+                if o.status == "ok":
+                    continue
+                div = o.divergence or {}
+                ok = o.status == "diverged" and o.spec.law in EXPECTED_DIVERGING_LAWS
+                item = {
+                    "table": t,
+                    "run": key,
+                    "law": o.spec.law,
+                    "step": step,
+                    "status": o.status,
+                    "t": div.get("t"),
+                    "cause": (o.error or "").splitlines()[0] if o.error else div.get("cause"),
+                    "expected": "documented" if ok else None,
+                }
+                (expected if ok else failures).append(item)
+    return expected, failures
 
 
 def cmd_reproduce(args) -> int:
@@ -74,31 +87,21 @@ def cmd_reproduce(args) -> int:
         **kwargs,
     )
     wall = time.perf_counter() - t0
-    bad = [
-        o
-        for r in results.values()
-        for o in [*r.coarse.values(), *r.fine.values()]
-        if o.status != "ok"
-    ]
-    unexpected = unexpected_failures(results)
-    print(
-        f"reproduced Table(s) {', '.join(results)} in {wall:.1f} s"
-        + (f"; {len(bad)} run(s) did not finish cleanly (see the report)" if bad else "")
-        + (f", {len(unexpected)} of them unexpectedly" if unexpected else "")
-    )
+    expected, failures = run_problems(results)
+    msg = f"reproduced Table(s) {', '.join(results)} in {wall:.1f} s"
+    if expected:
+        laws = ", ".join(sorted({p["law"] for p in expected}))
+        msg += f"; {len(expected)} run(s) diverged as documented ({laws}; see the report)"
+    print(msg)
     print(f"report: {out / 'reproduction.md'} (with reproduction.json, reproduction.csv, figures/)")
-    for o in unexpected:
-        why = (
-            (o.error or "").splitlines()[0]
-            if o.status == "error"
-            else (
-                f"diverged at t = {o.divergence['t']:.4g} s: {o.divergence['cause']}"
-                if o.divergence
-                else o.status
-            )
+    for p in failures:
+        print(
+            f"thesis-ctl: Table {p['table']} {p['run']} ({p['step']}) {p['status']}"
+            + (f" at t = {p['t']:.4g} s" if p.get("t") is not None else "")
+            + f": {p['cause']}",
+            file=sys.stderr,
         )
-        print(f"thesis-ctl: {o.spec.key}: {why}", file=sys.stderr)
-    return exit_code(unexpected)
+    return exit_code(failures)
 
 
 # ----------------------------------------------------------------------------- compare
@@ -148,7 +151,11 @@ def cmd_compare(args) -> int:
         for law in laws
     ]
     outcomes = run_many(
-        specs, workers=args.workers, progress=not args.json and sys.stderr.isatty(), desc="laws"
+        specs,
+        workers=args.workers,
+        progress=not args.json and sys.stderr.isatty(),
+        desc="laws",
+        resume=False,  # quick and interactive: a law edited since the last run is run anew
     )
     keys = [
         "tracking_error_pct",
@@ -269,8 +276,7 @@ def add_parsers(sub) -> None:
         "compare",
         help="several laws on one arm: one table of metrics and overlay plots",
         description="Several laws on one arm: one table of metrics and overlay plots. Exit "
-        "code 3 if any run diverged, 1 if one failed. Re-running with the same --out reuses "
-        "the finished runs.",
+        "code 3 if any run diverged, 1 if one failed.",
     )
     add_simulation_arguments(
         p, dt_help="integration step in s (default: each law's recommended step)"
