@@ -282,3 +282,36 @@ def test_a_sweep_killed_mid_run_resumes_to_the_uninterrupted_table(tmp_path):
     a = pd.read_csv(killed / "results.csv").drop(columns="wall_time")
     b = pd.read_csv(tmp_path / "whole" / "results.csv").drop(columns="wall_time")
     pd.testing.assert_frame_equal(a, b)
+
+
+# ----------------------------------------------------------------------------- the run pipeline
+def test_run_spec_round_trips_through_json():
+    from thesis_ctl.experiments import RunSpec
+
+    spec = RunSpec(
+        key="k", robot="ur5", law="mod:Law", trajectory=None, duration=1.0, dt=None,
+        gains={"K1": [1.0, 2.0]}, payload=(0.5, "tool0"), payload_step=(1.0, 2.0, "tool0"),
+        lock_joints=(("wrist_3_joint", None), ("wrist_2_joint", 0.25)), keep_result=True,
+    )  # fmt: skip
+    assert RunSpec.from_dict(json.loads(json.dumps(spec.to_dict()))) == spec
+
+
+def test_saved_runs_are_resumed_only_for_the_identical_spec(tmp_path):
+    from dataclasses import replace
+
+    from thesis_ctl.experiments import RunSpec, run_many
+
+    spec = RunSpec(
+        key="a/b", robot=ARM, law="berghuis", trajectory="IJ", duration=0.05, dt=1e-3,
+        save=str(tmp_path), keep_result=True,
+    )  # fmt: skip
+    (first,) = run_many([spec], workers=1)
+    assert first.status == "ok" and not first.resumed and first.result is not None
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_b.json", "a_b.npz"]
+    (again,) = run_many([spec], workers=1)
+    assert again.resumed and again.metrics == first.metrics and again.wall_time == first.wall_time
+    np.testing.assert_array_equal(again.result.q, first.result.q)  # read back from the file
+    (changed,) = run_many([replace(spec, dt=5e-4)], workers=1)
+    assert not changed.resumed and changed.dt == 5e-4
+    (fresh,) = run_many([spec], workers=1, resume=False)
+    assert not fresh.resumed
