@@ -415,7 +415,8 @@ def test_compare_and_sweep_exit_3_when_any_run_diverged(user_laws, capsys):
     assert run_cli(capsys, *argv)[0] == 3  # resumed: the table still holds the divergence
 
 
-def test_reproduce_exit_code_counts_only_unexpected_failures():
+def test_reproduce_exit_code_counts_only_unexpected_failures(monkeypatch, tmp_path, capsys):
+    import thesis_ctl.reproduce as rp
     from thesis_ctl.cli.compare import exit_code, run_problems
     from thesis_ctl.experiments import RunOutcome, RunSpec
     from thesis_ctl.reproduce import TableResult
@@ -434,6 +435,13 @@ def test_reproduce_exit_code_counts_only_unexpected_failures():
     assert exit_code(run_problems({"II": res})[1]) == 3
     res.fine["exponential/half/whitcomb"] = outcome("whitcomb", "error")
     assert exit_code(run_problems({"II": res})[1]) == 1
+    monkeypatch.setattr(rp, "reproduce", lambda **kw: {"II": res})
+    assert main(["reproduce", "--table", "II", "--out", str(tmp_path)]) == 3
+    out = capsys.readouterr()
+    assert "1 run(s) diverged as documented (accel_printed" in out.out
+    assert "2 run(s) FAILED unexpectedly: II cosine/half/whitcomb (dt/2)" in out.out
+    res.fine.clear()
+    assert main(["reproduce", "--table", "II", "--out", str(tmp_path)]) == 0
 
 
 # ----------------------------------------------------------------------------- lock joints
@@ -447,6 +455,14 @@ def test_lock_joints(capsys):
     assert code == 2 and "'wrist_9_joint'" in err and err.count("\n") == 1
     robot = load_arm("ur5", {"wrist_3_joint": 0.0, "wrist_2_joint": None})
     assert robot.n == 4 and robot.locked_joints["wrist_3_joint"] == 0.0
+    import thesis_ctl.loading as loading
+
+    if hasattr(loading, "parse_lock_joints"):  # a loader that locks at given values
+        robot = load_arm("ur5", {"wrist_3_joint": 0.5})
+        assert robot.locked_joints["wrist_3_joint"] == 0.5
+    else:  # never silently another posture
+        with pytest.raises(ConfigError, match=r"locked it at 0\.0 instead"):
+            load_arm("ur5", {"wrist_3_joint": 0.5})
 
 
 def test_parse_lock_joints():

@@ -145,7 +145,7 @@ def load_arm(source: str, lock_joints: Mapping[str, float | None] | None = None)
         ):
             raise ConfigError(
                 f"--lock-joints {name}={value:g}: the loader locked it at "
-                f"{locked.get(name)!r} (a value outside the joint's limits?)"
+                f"{locked.get(name)!r} instead"
             )
     return robot
 

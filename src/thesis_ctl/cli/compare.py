@@ -92,6 +92,10 @@ def cmd_reproduce(args) -> int:
     if expected:
         laws = ", ".join(sorted({p["law"] for p in expected}))
         msg += f"; {len(expected)} run(s) diverged as documented ({laws}; see the report)"
+    if failures:
+        msg += f"; {len(failures)} run(s) FAILED unexpectedly: " + ", ".join(
+            f"{p['table']} {p['run']} ({p['step']})" for p in failures[:5]
+        )
     print(msg)
     print(f"report: {out / 'reproduction.md'} (with reproduction.json, reproduction.csv, figures/)")
     for p in failures:
@@ -101,7 +105,8 @@ def cmd_reproduce(args) -> int:
             + f": {p['cause']}",
             file=sys.stderr,
         )
-    return exit_code(failures)
+    # interfaces: reproduce exits 3 for any unexpected divergence or failure
+    return EXIT_DIVERGED if failures else 0
 
 
 # ----------------------------------------------------------------------------- compare
@@ -239,7 +244,7 @@ def add_parsers(sub) -> None:
         description="Reproduce Tables II–IX: printed beside measured, with a step-size check, "
         "the claims each table makes, figures, CSV and JSON. Re-running with the same --out "
         "reuses every finished run (delete the folder to redo them). Exit code 3 if a run "
-        "diverged that is not documented as expected (accel_printed's are), 1 if one failed.",
+        "diverged or failed that the report does not document as expected.",
     )
     p.add_argument(
         "--table",
