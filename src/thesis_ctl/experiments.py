@@ -43,6 +43,9 @@ __all__ = [
     "cached_robot",
     "divergence_of",
     "ensure_out_dir",
+    "import_user_module",
+    "load_arm",
+    "lock_joints_tuple",
     "parse_lock_joints",
     "pinned_threads",
     "reference_for",
@@ -83,7 +86,7 @@ def resolve_controller(law: str):
     mod, _, attr = law.partition(":")
     if not mod or not attr.isidentifier():
         raise ConfigError(f"controller {law!r}: expected a law id or MODULE:CLASS")
-    module = _import_user_module(mod, f"controller {law!r}")
+    module = import_user_module(mod, f"controller {law!r}")
     obj = getattr(module, attr, None)
     if obj is None:
         raise ConfigError(f"controller {law!r}: module {mod!r} has no attribute {attr!r}")
@@ -94,7 +97,9 @@ def resolve_controller(law: str):
     return obj
 
 
-def _import_user_module(mod: str, what: str):
+def import_user_module(mod: str, what: str):
+    """``importlib.import_module(mod)``, retried with the current directory on ``sys.path``;
+    a failure is a ConfigError starting with ``what``."""
     try:
         return importlib.import_module(mod)
     except ModuleNotFoundError as exc:
@@ -120,7 +125,7 @@ def cached_robot(source: str, lock_joints: LockJoints | Mapping[str, float | Non
     The cached Robot is the pristine plant: runs use it read-only (``with_payload`` and
     ``copy`` make new robots), so successive runs never see each other's changes.
     """
-    locks = _locks_tuple(lock_joints)
+    locks = lock_joints_tuple(lock_joints)
     cache = getattr(_local, "robots", None)
     if cache is None:
         cache = _local.robots = {}
@@ -150,7 +155,8 @@ def load_arm(source: str, lock_joints: Mapping[str, float | None] | None = None)
     return robot
 
 
-def _locks_tuple(locks) -> LockJoints | None:
+def lock_joints_tuple(locks) -> LockJoints | None:
+    """``{name: value}`` (or pairs) as the hashable, JSON-friendly form a RunSpec holds."""
     if locks is None:
         return None
     items = locks.items() if isinstance(locks, Mapping) else locks
@@ -332,7 +338,7 @@ class RunSpec:
             if d.get(name) is not None:
                 d[name] = tuple(d[name])
         if d.get("lock_joints") is not None:
-            d["lock_joints"] = _locks_tuple(d["lock_joints"])
+            d["lock_joints"] = lock_joints_tuple(d["lock_joints"])
         known = {f.name for f in fields(cls)}
         return cls(**{k: v for k, v in d.items() if k in known})
 

@@ -185,9 +185,9 @@ class Grid:
     def runs(self) -> list[RunSpec]:
         """Every run of the grid, in a stable order, without duplicates (a law without a
         parameter estimate runs once with ``theta0="none"``)."""
-        from thesis_ctl.experiments import _locks_tuple, resolve_controller
+        from thesis_ctl.experiments import lock_joints_tuple, resolve_controller
 
-        locks = _locks_tuple(self.lock_joints)
+        locks = lock_joints_tuple(self.lock_joints)
         out: dict[str, RunSpec] = {}
         for law in self.controllers:
             adaptive = bool(resolve_controller(law).adaptive)

@@ -10,12 +10,12 @@ from thesis_ctl.errors import ConfigError
 
 # ----------------------------------------------------------------------------- crosscheck
 def _load_regressor(spec: str):
-    from thesis_ctl.experiments import _import_user_module
+    from thesis_ctl.experiments import import_user_module
 
     mod, _, cls = spec.partition(":")
     if not mod or not cls:
         raise ConfigError(f"--regressor expects MODULE:CLASS, got {spec!r}")
-    obj = getattr(_import_user_module(mod, f"--regressor {spec!r}"), cls, None)
+    obj = getattr(import_user_module(mod, f"--regressor {spec!r}"), cls, None)
     if obj is None:
         raise ConfigError(f"--regressor {spec!r}: module {mod!r} has no attribute {cls!r}")
     return obj() if isinstance(obj, type) else obj

@@ -78,7 +78,7 @@ def spec_from_args(
     record_every: int | None = None,
 ):
     """The :class:`~thesis_ctl.experiments.RunSpec` of run/compare arguments."""
-    from thesis_ctl.experiments import RunSpec, _locks_tuple
+    from thesis_ctl.experiments import RunSpec, lock_joints_tuple
 
     return RunSpec(
         key=key,
@@ -95,7 +95,7 @@ def spec_from_args(
         noise_bandwidth=getattr(args, "noise_bandwidth", None),
         encoder_resolution=getattr(args, "encoder_resolution", None),
         seed=args.seed,
-        lock_joints=_locks_tuple(args.lock_joints),
+        lock_joints=lock_joints_tuple(args.lock_joints),
         record_every=record_every,
         save=save,
         keep_result=keep_result,
