@@ -320,6 +320,7 @@ NOT_A_LAW = 42
 @pytest.fixture
 def user_laws(tmp_path, monkeypatch):
     (tmp_path / "my_laws.py").write_text(USER_LAWS)
+    (tmp_path / "broken_laws.py").write_text("raise RuntimeError('oops')\n")
     monkeypatch.syspath_prepend(str(tmp_path))  # spawned workers inherit sys.path
     yield tmp_path
     sys.modules.pop("my_laws", None)
@@ -360,6 +361,7 @@ def test_user_law_on_run_compare_and_sweep(user_laws, capsys):
         ("os:path", "not a subclass"),
         ("no_such_module_xyz:Law", "cannot import 'no_such_module_xyz'"),
         ("my_laws:", "MODULE:CLASS"),
+        ("broken_laws:Law", "importing 'broken_laws' failed: RuntimeError: oops"),
     ],
 )
 def test_bad_user_law_is_one_line(user_laws, capsys, law, message):

@@ -104,18 +104,18 @@ def import_user_module(mod: str, what: str):
         return importlib.import_module(mod)
     except ModuleNotFoundError as exc:
         cwd = os.getcwd()
-        top = mod.split(".")[0]
-        if exc.name != top or cwd in sys.path:
+        if exc.name != mod.split(".")[0] or cwd in sys.path:
             raise ConfigError(f"{what}: cannot import {mod!r}: {exc}") from None
-        sys.path.append(cwd)  # spawned workers inherit sys.path
-        try:
-            return importlib.import_module(mod)
-        except ImportError as exc2:
-            sys.path.remove(cwd)
-            raise ConfigError(f"{what}: cannot import {mod!r}: {exc2}") from None
     except Exception as exc:  # the user's module raised while importing
-        msg = f"{what}: importing {mod!r} failed: {type(exc).__name__}: {exc}"
-        raise ConfigError(msg) from None
+        raise ConfigError(
+            f"{what}: importing {mod!r} failed: {type(exc).__name__}: {exc}"
+        ) from None
+    sys.path.append(cwd)  # spawned workers inherit sys.path
+    try:
+        return importlib.import_module(mod)
+    except Exception as exc:
+        sys.path.remove(cwd)
+        raise ConfigError(f"{what}: cannot import {mod!r}: {type(exc).__name__}: {exc}") from None
 
 
 def cached_robot(source: str, lock_joints: LockJoints | Mapping[str, float | None] | None = None):
