@@ -457,14 +457,11 @@ def test_lock_joints(capsys):
     assert code == 2 and "'wrist_9_joint'" in err and err.count("\n") == 1
     robot = load_arm("ur5", {"wrist_3_joint": 0.0, "wrist_2_joint": None})
     assert robot.n == 4 and robot.locked_joints["wrist_3_joint"] == 0.0
-    import thesis_ctl.loading as loading
-
-    if hasattr(loading, "parse_lock_joints"):  # a loader that locks at given values
-        robot = load_arm("ur5", {"wrist_3_joint": 0.5})
-        assert robot.locked_joints["wrist_3_joint"] == 0.5
-    else:  # never silently another posture
-        with pytest.raises(ConfigError, match=r"locked it at 0\.0 instead"):
-            load_arm("ur5", {"wrist_3_joint": 0.5})
+    robot = load_arm("ur5", {"wrist_3_joint": 0.5})
+    assert robot.locked_joints["wrist_3_joint"] == 0.5
+    argv = [*argv, "--json", "--lock-joints", "wrist_3_joint=0.5,wrist_2_joint"]
+    code, out, _ = run_cli(capsys, *argv)
+    assert code == 0 and len(json.loads(out)["metrics"]["tracking_error_pct"]) == 4
 
 
 def test_parse_lock_joints():

@@ -46,7 +46,6 @@ __all__ = [
     "import_user_module",
     "load_arm",
     "lock_joints_tuple",
-    "parse_lock_joints",
     "pinned_threads",
     "reference_for",
     "remove_stale_temporaries",
@@ -142,7 +141,7 @@ def load_arm(source: str, lock_joints: Mapping[str, float | None] | None = None)
 
     if lock_joints is None:
         return load_robot(source)
-    robot = load_robot(source, lock_joints=dict(lock_joints))  # type: ignore[arg-type]
+    robot = load_robot(source, lock_joints=dict(lock_joints))
     locked = getattr(robot, "locked_joints", {}) or {}
     for name, value in lock_joints.items():
         if value is not None and not math.isclose(
@@ -161,39 +160,6 @@ def lock_joints_tuple(locks) -> LockJoints | None:
         return None
     items = locks.items() if isinstance(locks, Mapping) else locks
     return tuple((str(k), None if v is None else float(v)) for k, v in items)
-
-
-def _parse_lock_joints(text: str) -> dict[str, float | None]:
-    """``NAME[=VALUE],...`` → {name: value or None}; "" → {} (lock nothing).
-
-    A joint without a value is locked at the loader's reference (0, clipped into its limits).
-    """
-    out: dict[str, float | None] = {}
-    for item in (x.strip() for x in text.split(",")):
-        if not item:
-            continue
-        name, sep, value = (s.strip() for s in item.partition("="))
-        if not name:
-            raise ConfigError(f"--lock-joints: expected NAME[=VALUE], got {item!r}")
-        if name in out:
-            raise ConfigError(f"--lock-joints: joint {name!r} given twice")
-        if not sep:
-            out[name] = None
-            continue
-        try:
-            x = float(value)
-        except ValueError:
-            raise ConfigError(f"--lock-joints {name}: not a number: {value!r}") from None
-        if not math.isfinite(x):
-            raise ConfigError(f"--lock-joints {name}: must be finite, got {value!r}")
-        out[name] = x
-    return out
-
-
-try:  # the loader's parser where it has one (the same signature and semantics)
-    from thesis_ctl.loading import parse_lock_joints  # type: ignore[attr-defined,unused-ignore]
-except ImportError:
-    parse_lock_joints = _parse_lock_joints
 
 
 def reference_for(robot, trajectory: str | None = None, seed: int = 0):

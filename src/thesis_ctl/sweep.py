@@ -172,7 +172,7 @@ class Grid:
         if self.method not in METHODS:
             raise ConfigError(f"sweep: method must be one of {METHODS}, got {self.method!r}")
         if isinstance(self.lock_joints, str):
-            from thesis_ctl.experiments import parse_lock_joints
+            from thesis_ctl.loading import parse_lock_joints
 
             self.lock_joints = parse_lock_joints(self.lock_joints)
         for law in self.controllers:

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from thesis_ctl.errors import ConfigError
-from thesis_ctl.experiments import parse_lock_joints  # the loader's, where it has one
+from thesis_ctl.loading import parse_lock_joints
 
 __all__ = [
     "CliParser",
