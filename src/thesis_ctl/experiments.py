@@ -178,14 +178,15 @@ def reference_for(robot, trajectory: str | None = None, seed: int = 0):
     )
 
 
-def law_step(controller) -> float:
-    """The step a law runs at when none is given: the arm-derived safe step
-    (``thesis_ctl.tuning.safe_dt``) where that exists, else the law's ``recommended_dt``."""
+def law_step(controller, dt: float | None = None) -> float:
+    """The step a run uses: ``dt`` if given, else the law's step on this arm —
+    ``thesis_ctl.tuning.resolve_dt`` where that exists (the arm-derived safe step; a given
+    ``dt`` beyond it warns), else the law's ``recommended_dt``."""
     try:
-        from thesis_ctl.tuning import safe_dt  # type: ignore[import-not-found,unused-ignore]
+        from thesis_ctl.tuning import resolve_dt  # type: ignore[import-not-found,unused-ignore]
     except ImportError:
-        return float(type(controller).recommended_dt)
-    return float(safe_dt(controller))
+        return float(dt) if dt is not None else float(type(controller).recommended_dt)
+    return float(resolve_dt(controller, dt))
 
 
 def divergence_of(result) -> dict[str, Any] | None:
@@ -269,6 +270,9 @@ class RunSpec:
         default.
     keep_result
         Send the recorded :class:`~thesis_ctl.result.SimulationResult` back in the outcome.
+    options
+        Further keywords of :func:`thesis_ctl.simulate` (plain JSON values), e.g. plant
+        options a command adds.
     """
 
     key: str
@@ -291,6 +295,7 @@ class RunSpec:
     record_every: int | None = 1
     lock_joints: LockJoints | None = None
     keep_result: bool = False
+    options: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON types (tuples become lists)."""
@@ -380,7 +385,7 @@ def simulate_spec(spec: RunSpec, *, progress: bool = False):
     ref = reference_for(plant, spec.trajectory, spec.seed)
     extra = {"parameterization": spec.parameterization} if adaptive else {}
     law = cls(model, **extra, **spec.gains)
-    dt = spec.dt if spec.dt is not None else law_step(law)
+    dt = law_step(law, spec.dt)
     record_every = spec.record_every or max(1, round(1e-3 / dt))
     change = None
     if spec.payload_step is not None:
@@ -404,6 +409,7 @@ def simulate_spec(spec: RunSpec, *, progress: bool = False):
         record_every=record_every,
         raise_on_divergence=False,
         progress=progress,
+        **spec.options,
     )
     res.meta["spec"] = spec.to_dict()
     return law, ref, res

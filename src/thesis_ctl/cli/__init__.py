@@ -35,6 +35,8 @@ COMMAND_MODULES = (
     "thesis_ctl.cli.crosscheck",
     "thesis_ctl.cli.sweep",
 )
+#: Modules that add a command where they exist (``add_parsers(sub)`` or ``add_parser(sub)``).
+OPTIONAL_COMMAND_MODULES = ("thesis_ctl.tuning.report",)  # `gains`
 
 
 def build_parser() -> CliParser:
@@ -51,6 +53,14 @@ def build_parser() -> CliParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMAND_MODULES:
         importlib.import_module(name).add_parsers(sub)
+    for name in OPTIONAL_COMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name is not None and name.startswith(exc.name):
+                continue  # not in this version
+            raise
+        (getattr(module, "add_parsers", None) or module.add_parser)(sub)
     return parser
 
 
