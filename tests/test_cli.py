@@ -403,15 +403,16 @@ def test_a_diverged_run_exits_3_and_says_what_to_try(capsys):
 def test_compare_and_sweep_exit_3_when_any_run_diverged(user_laws, capsys):
     code, out, _ = run_cli(
         capsys, "compare", "--robot", "thesis_2dof_vertical", "--controllers",
-        "pd_gravity,my_laws:Blowup", "--duration", "0.2", "--workers", "1", "--json",
+        "pd_gravity,my_laws:Blowup", "--duration", "0.2", "--dt", "0.001", "--workers", "1",
+        "--json",
     )  # fmt: skip
     assert code == 3
     records = json.loads(out)
     assert [r["status"] for r in records] == ["ok", "diverged"]
     assert records[1]["divergence"]["cause"] and records[1]["divergence"]["t"] < 0.2
     argv = ["sweep", "--robots", "thesis_2dof_vertical", "--controllers", "my_laws:Blowup",
-            "--duration", "0.1", "--workers", "1", "--out", str(user_laws / "s"),
-            "--no-plot"]  # fmt: skip
+            "--duration", "0.1", "--dt", "0.001", "--workers", "1", "--out",
+            str(user_laws / "s"), "--no-plot"]  # fmt: skip
     code, out, err = run_cli(capsys, *argv)
     assert code == 3 and "1 diverged" in err
     assert run_cli(capsys, *argv)[0] == 3  # resumed: the table still holds the divergence
