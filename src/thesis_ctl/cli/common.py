@@ -140,7 +140,7 @@ def add_robot_arguments(p: argparse.ArgumentParser, *, required: bool = True, pl
 
 CONTROLLER_HELP = (
     "law id (see `thesis-ctl list`) or MODULE:CLASS, a Controller subclass of your own "
-    "(thesis_ctl.controllers.Controller)"
+    "(docs/writing-a-law.md)"
 )
 
 
