@@ -17,7 +17,8 @@ from thesis_ctl import ConfigError
 from thesis_ctl.cli import main
 from thesis_ctl.controllers import REGISTRY, Controller
 from thesis_ctl.errors import UnknownNameError
-from thesis_ctl.sweep import ROWS_FILE, load_grid, read_rows, run_one, run_sweep
+from thesis_ctl.experiments import run_one
+from thesis_ctl.sweep import ROWS_FILE, load_grid, read_rows, row_of, run_sweep
 
 ARM = "thesis_2dof_vertical"
 
@@ -37,8 +38,8 @@ def small_grid(**kw):
 
 def test_grid_expands_and_collapses_theta0_for_laws_without_an_estimate():
     runs = small_grid().runs()
-    ct = [r for r in runs if r.controller == "computed_torque"]
-    bg = [r for r in runs if r.controller == "berghuis"]
+    ct = [r for r in runs if r.law == "computed_torque"]
+    bg = [r for r in runs if r.law == "berghuis"]
     assert len(ct) == 2 * 2 and {r.theta0 for r in ct} == {"none"}
     assert len(bg) == 2 * 2 * 2 and {r.theta0 for r in bg} == {"zero", "half"}
     assert len({r.key for r in runs}) == len(runs)
@@ -140,7 +141,7 @@ def test_parallel_local_sweep_matches_serial_runs(tmp_path):
     assert grid_json["controllers"] == ["berghuis"]
     df = pd.read_csv(summary["table"]).set_index("seed")
     for spec in grid.runs():
-        row = run_one(spec)  # in this process
+        row = row_of(run_one(spec))  # in this process
         assert row["status"] == "ok"
         np.testing.assert_array_equal(
             row["metrics"]["tracking_error_pct"],
@@ -197,14 +198,14 @@ def test_sweep_on_a_dask_local_cluster(tmp_path, capsys):
         next(
             s
             for s in small_grid().runs()
-            if s.controller == "berghuis"
+            if s.law == "berghuis"
             and s.velocity_noise == 0.02
             and s.theta0 == "half"
             and s.seed == 0
         )
     )
     got = df[(df.controller == "berghuis") & (df.velocity_noise == 0.02)].iloc[0]
-    assert got.tracking_error_pct_1 == local["metrics"]["tracking_error_pct"][0]
+    assert got.tracking_error_pct_1 == local.metrics["tracking_error_pct"][0]
 
 
 def test_unreachable_scheduler_is_a_config_error(tmp_path):
@@ -214,3 +215,103 @@ def test_unreachable_scheduler_is_a_config_error(tmp_path):
         run_sweep(
             grid, tmp_path, scheduler="tcp://127.0.0.1:9", progress=False, scheduler_timeout=2
         )
+
+
+# ----------------------------------------------------------------------------- SIGKILL
+def _thesis_ctl():
+    import os
+    import shutil
+    import sys
+
+    return shutil.which("thesis-ctl") or os.path.join(os.path.dirname(sys.executable), "thesis-ctl")
+
+
+def kill_when(argv, ready, timeout=120.0):
+    """Start ``argv`` in its own process group; SIGKILL the group as soon as ``ready()``.
+
+    Returns True if it was killed while still running (False: it finished first).
+    """
+    import os
+    import signal
+    import subprocess
+    import time
+
+    proc = subprocess.Popen(
+        argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
+    try:
+        t_end = time.monotonic() + timeout
+        while time.monotonic() < t_end and proc.poll() is None and not ready():
+            time.sleep(0.005)
+        running = proc.poll() is None
+        if running:
+            os.killpg(proc.pid, signal.SIGKILL)
+        return running
+    finally:
+        proc.wait(timeout=60)
+
+
+def no_temporaries(folder):
+    return [p for p in folder.rglob("*") if p.name.endswith(".tmp")] == []
+
+
+def test_a_sweep_killed_mid_run_resumes_to_the_uninterrupted_table(tmp_path):
+    argv = [
+        _thesis_ctl(), "sweep", "--robots", ARM, "--controllers", "computed_torque,berghuis",
+        "--velocity-noise", "0.01", "--seeds", ",".join(map(str, range(8))),
+        "--duration", "0.5", "--workers", "1", "--no-plot",
+    ]  # fmt: skip
+    killed = tmp_path / "killed"
+    log = killed / ROWS_FILE
+
+    def two_rows():
+        return log.exists() and log.read_bytes().count(b"\n") >= 2
+
+    assert kill_when([*argv, "--out", str(killed)], two_rows), "finished before the kill"
+    before = log.read_bytes()
+    finished = before[: before.rfind(b"\n") + 1]
+    assert 2 <= finished.count(b"\n") < 16 and not (killed / "results.csv").exists()
+    import subprocess
+
+    subprocess.run([*argv, "--out", str(killed)], check=True, capture_output=True, timeout=300)
+    after = log.read_bytes()
+    assert after.startswith(finished)  # the finished runs were kept, not redone
+    assert after.count(b"\n") == 16 and after.endswith(b"\n")
+    assert len(read_rows(killed)) == 16 and no_temporaries(killed)
+    subprocess.run([*argv, "--out", str(tmp_path / "whole")], check=True, timeout=300)
+    a = pd.read_csv(killed / "results.csv").drop(columns="wall_time")
+    b = pd.read_csv(tmp_path / "whole" / "results.csv").drop(columns="wall_time")
+    pd.testing.assert_frame_equal(a, b)
+
+
+# ----------------------------------------------------------------------------- the run pipeline
+def test_run_spec_round_trips_through_json():
+    from thesis_ctl.experiments import RunSpec
+
+    spec = RunSpec(
+        key="k", robot="ur5", law="mod:Law", trajectory=None, duration=1.0, dt=None,
+        gains={"K1": [1.0, 2.0]}, payload=(0.5, "tool0"), payload_step=(1.0, 2.0, "tool0"),
+        lock_joints=(("wrist_3_joint", None), ("wrist_2_joint", 0.25)), keep_result=True,
+    )  # fmt: skip
+    assert RunSpec.from_dict(json.loads(json.dumps(spec.to_dict()))) == spec
+
+
+def test_saved_runs_are_resumed_only_for_the_identical_spec(tmp_path):
+    from dataclasses import replace
+
+    from thesis_ctl.experiments import RunSpec, run_many
+
+    spec = RunSpec(
+        key="a/b", robot=ARM, law="berghuis", trajectory="IJ", duration=0.05, dt=1e-3,
+        save=str(tmp_path), keep_result=True,
+    )  # fmt: skip
+    (first,) = run_many([spec], workers=1)
+    assert first.status == "ok" and not first.resumed and first.result is not None
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_b.json", "a_b.npz"]
+    (again,) = run_many([spec], workers=1)
+    assert again.resumed and again.metrics == first.metrics and again.wall_time == first.wall_time
+    np.testing.assert_array_equal(again.result.q, first.result.q)  # read back from the file
+    (changed,) = run_many([replace(spec, dt=5e-4)], workers=1)
+    assert not changed.resumed and changed.dt == 5e-4
+    (fresh,) = run_many([spec], workers=1, resume=False)
+    assert not fresh.resumed

@@ -1,0 +1,312 @@
+"""``thesis-ctl compare`` (several laws on one arm) and ``thesis-ctl reproduce`` (the tables)."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from typing import Any
+
+from thesis_ctl.cli.common import (
+    CONTROLLER_HELP,
+    divergence_hint,
+    format_table,
+    nonnegative_float,
+    out_dir,
+    positive_float,
+    positive_int,
+)
+from thesis_ctl.cli.run import add_simulation_arguments, spec_from_args
+from thesis_ctl.errors import EXIT_DIVERGED, EXIT_INTERNAL, ConfigError
+
+TABLE_IDS = ["II", "III", "IV", "V", "VI", "VII", "VIII", "IX"]
+
+#: Law ids whose divergence in ``reproduce`` is documented and expected (the printed
+#: adaptation 3.6 of ``accel_printed`` exists to show the printed law failing). The reproduce
+#: module refines this with ``run_problems(results) -> (expected, failures)`` where it has one.
+EXPECTED_DIVERGING_LAWS = ("accel_printed",)
+
+
+def exit_code(outcomes) -> int:
+    """1 if any run raised, else 3 if any diverged, else 0 (outcomes or problem dicts)."""
+    statuses = {o["status"] if isinstance(o, dict) else o.status for o in outcomes}
+    if "error" in statuses:
+        return EXIT_INTERNAL
+    return EXIT_DIVERGED if "diverged" in statuses else 0
+
+
+# ----------------------------------------------------------------------------- reproduce
+def run_problems(results) -> tuple[list[dict], list[dict]]:
+    """(expected, failures): the runs of ``reproduce(...)`` that did not finish cleanly, split
+    into documented divergences and everything else — ``thesis_ctl.reproduce.run_problems``
+    where it exists, else :data:`EXPECTED_DIVERGING_LAWS` decides."""
+    from thesis_ctl import reproduce as rp
+
+    hook = getattr(rp, "run_problems", None)
+    if hook is not None:
+        return hook(results)
+    expected: list[dict] = []
+    failures: list[dict] = []
+    for t, res in results.items():
+        for step, outcomes in (("dt", res.coarse), ("dt/2", res.fine)):
+            for key, o in outcomes.items():
+                if o.status == "ok":
+                    continue
+                div = o.divergence or {}
+                ok = o.status == "diverged" and o.spec.law in EXPECTED_DIVERGING_LAWS
+                item = {
+                    "table": t,
+                    "run": key,
+                    "law": o.spec.law,
+                    "step": step,
+                    "status": o.status,
+                    "t": div.get("t"),
+                    "cause": (o.error or "").splitlines()[0] if o.error else div.get("cause"),
+                    "expected": "documented" if ok else None,
+                }
+                (expected if ok else failures).append(item)
+    return expected, failures
+
+
+def cmd_reproduce(args) -> int:
+    from thesis_ctl.experiments import remove_stale_temporaries
+    from thesis_ctl.reproduce import reproduce
+
+    out = out_dir(args.out)
+    assert out is not None
+    for folder in (out, out / "figures", out / "runs"):  # what a killed earlier run left
+        remove_stale_temporaries(folder)
+    kwargs = {} if not args.table else {"tables": args.table}
+    t0 = time.perf_counter()
+    results = reproduce(
+        out=out,
+        workers=args.workers,
+        progress=sys.stderr.isatty(),
+        duration_scale=args.duration_scale,
+        studies=not args.tables_only,
+        **kwargs,
+    )
+    wall = time.perf_counter() - t0
+    expected, failures = run_problems(results)
+    msg = f"reproduced Table(s) {', '.join(results)} in {wall:.1f} s"
+    if expected:
+        laws = ", ".join(sorted({p["law"] for p in expected}))
+        msg += f"; {len(expected)} run(s) diverged as documented ({laws}; see the report)"
+    if failures:
+        msg += f"; {len(failures)} run(s) FAILED unexpectedly: " + ", ".join(
+            f"{p['table']} {p['run']} ({p['step']})" for p in failures[:5]
+        )
+    print(msg)
+    print(f"report: {out / 'reproduction.md'} (with reproduction.json, reproduction.csv, figures/)")
+    for p in failures:
+        print(
+            f"thesis-ctl: Table {p['table']} {p['run']} ({p['step']}) {p['status']}"
+            + (f" at t = {p['t']:.4g} s" if p.get("t") is not None else "")
+            + f": {p['cause']}",
+            file=sys.stderr,
+        )
+    # interfaces: reproduce exits 3 for any unexpected divergence or failure
+    return EXIT_DIVERGED if failures else 0
+
+
+# ----------------------------------------------------------------------------- compare
+def default_payload_frame(robot) -> str:
+    """``payload`` if the arm has such a link, else the last body frame of the chain."""
+    import pinocchio as pin
+
+    if robot.model.existFrame("payload"):
+        return "payload"
+    bodies = [
+        f.name
+        for f in robot.model.frames
+        if f.parentJoint == robot.n and f.type == pin.FrameType.BODY
+    ]
+    return bodies[-1] if bodies else robot.model.frames[-1].name
+
+
+def cmd_compare(args) -> int:
+    from dataclasses import replace
+
+    from thesis_ctl.experiments import load_arm, reference_for, resolve_controller, run_many
+    from thesis_ctl.metrics import METRIC_LABELS
+
+    out = out_dir(args.out)
+    if out is not None:
+        from thesis_ctl.experiments import remove_stale_temporaries
+
+        remove_stale_temporaries(out)
+    laws = list(dict.fromkeys(x.strip() for x in args.controllers.split(",") if x.strip()))
+    if not laws:
+        raise ConfigError("--controllers needs at least one law id")
+    for law in laws:
+        resolve_controller(law)  # an unknown id or a bad MODULE:CLASS fails here
+    robot = load_arm(args.robot, args.lock_joints)
+    ref_name = reference_for(robot, args.trajectory, args.seed).name  # a bad spec fails here
+    payload = None
+    if args.payload is not None:
+        frame = args.payload_frame or default_payload_frame(robot)
+        robot.frame_id(frame)
+        payload = (args.payload, frame)
+    save = None if out is None else str(out / "runs")
+    specs = [
+        replace(
+            spec_from_args(args, key=law, law=law, keep_result=out is not None, save=save),
+            payload=payload,
+        )
+        for law in laws
+    ]
+    outcomes = run_many(
+        specs,
+        workers=args.workers,
+        progress=not args.json and sys.stderr.isatty(),
+        desc="laws",
+        resume=False,  # quick and interactive: a law edited since the last run is run anew
+    )
+    keys = [
+        "tracking_error_pct",
+        "velocity_error",
+        "observation_error_pct",
+        "velocity_observation_error",
+        "rms_tracking_error",
+    ]
+    records: list[dict[str, Any]] = [
+        {
+            "controller": o.spec.law,
+            "status": o.status,
+            "error": o.error,
+            "divergence": o.divergence,
+            "dt": o.dt,
+            "metrics": o.metrics,
+        }
+        for o in outcomes
+    ]
+    for rec, o in zip(records, outcomes, strict=True):
+        if o.divergence:
+            hint = divergence_hint(o.divergence["cause"], dt=o.dt, robot=args.robot, law=o.spec.law)
+            if hint:
+                rec["divergence"] = {**o.divergence, "hint": hint}
+    if args.json:
+        print(json.dumps(records))
+    else:
+        extra = f", velocity noise σ = {args.velocity_noise:g} rad/s" if args.velocity_noise else ""
+        if payload:
+            extra += f", plant payload {payload[0]:g} kg at {payload[1]!r} (unknown to the laws)"
+        print(
+            f"{robot.name}, reference {ref_name}, {args.duration:g} s, "
+            + (f"dt = {args.dt:g} s" if args.dt else "dt = each law's recommended step")
+            + f", θ̂(0) = {args.theta0}{extra}"
+        )
+        header = ["law", "status"] + [
+            f"max {METRIC_LABELS[k][0].lower()} ({METRIC_LABELS[k][1]})" for k in keys
+        ]
+        rows = []
+        for o in outcomes:
+            cells = [o.spec.law, o.status]
+            for k in keys:
+                vals = o.metrics.get(k)
+                cells.append("—" if not vals else f"{max(vals):.4g}")
+            rows.append(cells)
+        print(format_table(header, rows))
+        for rec, o in zip(records, outcomes, strict=True):
+            if o.status == "error":
+                print(f"  {o.spec.law}: {(o.error or '').splitlines()[0]}")
+            elif o.status == "diverged":
+                d = rec["divergence"]
+                print(
+                    f"  {o.spec.law}: diverged at t = {d['t']:.4g} s: {d['cause']}"
+                    + (f"; {d['hint']}" if d.get("hint") else "")
+                )
+    if out is not None:
+        from thesis_ctl.plots import overlay_figure
+        from thesis_ctl.result import atomic_write_text
+
+        runs = {o.spec.law: o.load_result() for o in outcomes if o.status != "error"}
+        runs = {k: r for k, r in runs.items() if r is not None}
+        written = []
+        for qty in ("e_pct", "ed", "x2_tilde"):
+            try:
+                written.append(overlay_figure(runs, out / f"compare-{qty}.png", quantity=qty))
+            except ValueError:  # no run has that quantity (e.g. no observer law)
+                pass
+        for rec, o in zip(records, outcomes, strict=True):
+            rec["spec"] = o.spec.to_dict()
+        atomic_write_text(out / "compare.json", json.dumps(records, indent=1))
+        if not args.json:
+            print(f"wrote {out}/compare.json and " + ", ".join(p.name for p in written))
+    return exit_code(outcomes)
+
+
+def add_parsers(sub) -> None:
+    """Add ``reproduce`` and ``compare`` to the CLI's sub-parsers."""
+    p = sub.add_parser(
+        "reproduce",
+        help="run every simulation behind the thesis's Tables II–IX; write the report",
+        description="Reproduce Tables II–IX: printed beside measured, with a step-size check, "
+        "the claims each table makes, figures, CSV and JSON. Re-running with the same --out "
+        "reuses every finished run (delete the folder to redo them). Exit code 3 if a run "
+        "diverged or failed that the report does not document as expected.",
+    )
+    p.add_argument(
+        "--table",
+        action="append",
+        metavar="ID",
+        type=str.upper,
+        choices=TABLE_IDS,
+        help="only this table (repeatable; default: all)",
+    )
+    p.add_argument(
+        "--out",
+        default="reproduction",
+        metavar="DIR",
+        help="output folder (default ./reproduction)",
+    )
+    p.add_argument(
+        "--workers", type=positive_int, default=None, help="worker processes (default: cores)"
+    )
+    p.add_argument(
+        "--duration-scale",
+        type=positive_float,
+        default=1.0,
+        metavar="X",
+        help="scale every table's simulated time (default 1; smaller for a quick look)",
+    )
+    p.add_argument(
+        "--tables-only",
+        action="store_true",
+        help="skip the velocity-noise and payload studies (run by default)",
+    )
+    p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser(
+        "compare",
+        help="several laws on one arm: one table of metrics and overlay plots",
+        description="Several laws on one arm: one table of metrics and overlay plots. Exit "
+        "code 3 if any run diverged, 1 if one failed.",
+    )
+    add_simulation_arguments(
+        p, dt_help="integration step in s (default: each law's recommended step)"
+    )
+    p.add_argument(
+        "--controllers",
+        required=True,
+        metavar="ID,ID,...",
+        help="comma-separated laws; each a " + CONTROLLER_HELP,
+    )
+    p.add_argument(
+        "--payload",
+        type=nonnegative_float,
+        default=None,
+        metavar="KG",
+        help="the plant carries this point payload; the laws' model does not know it",
+    )
+    p.add_argument(
+        "--payload-frame",
+        metavar="FRAME",
+        help="where the payload sits (default: the 'payload' link, else the last link)",
+    )
+    p.add_argument(
+        "--workers", type=positive_int, default=None, help="worker processes (default: cores)"
+    )
+    p.add_argument("--out", metavar="DIR", help="write compare.json and overlay figures here")
+    p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    p.set_defaults(func=cmd_compare)
