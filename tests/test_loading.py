@@ -254,3 +254,134 @@ def test_arms_refused_for_their_fingers_load_with_the_default_gripper_locks(name
     assert r.n == n and r.locked_joints
     with pytest.raises(ModelError, match="lock"):
         load_robot(name, lock_joints=())
+
+
+# ------------------------------------------------------------------ names, empty arms, limits
+def _corpus(*edits):
+    from tests.urdf_corpus import ARM as CORPUS_ARM
+    from tests.urdf_corpus import edit
+
+    text = CORPUS_ARM
+    for old, new in edits:
+        text = edit(old, new, text)
+    return text
+
+
+def _reduced_reference(text, locked):
+    """Pinocchio's own reduced model of ``text`` (locked joints at 0) — the independent side —
+    with the corpus arm's armature on joint1 (drake rotor inertia 1e-4 · gear 100²)."""
+    full = pin.buildModelFromXML(text)
+    ids = [full.getJointId(jn) for jn in locked]
+    ref = pin.buildReducedModel(full, ids, pin.neutral(full))
+    if ref.existJointName("joint1"):
+        armature = np.zeros(ref.nv)
+        armature[ref.joints[ref.getJointId("joint1")].idx_v] = 1e-4 * 100**2
+        ref.armature = armature
+    return ref
+
+
+def _assert_same_dynamics(robot, ref, rng):
+    for _ in range(5):
+        q, v, a = (rng.standard_normal(robot.n) * 0.5 for _ in range(3))
+        np.testing.assert_allclose(
+            robot.rnea(q, v, a), pin.rnea(ref, ref.createData(), q, v, a), atol=1e-12
+        )
+
+
+_MASSLESS_LINK3 = (
+    """<link name="link3">
+    <inertial>
+      <origin xyz="0.02 0 0" rpy="0 0 0"/>
+      <mass value="0.5"/>
+      <inertia ixx="0.0001" ixy="0" ixz="0" iyy="0.0002" iyz="0" izz="0.0002"/>
+    </inertial>
+  </link>""",
+    '<link name="link3"/>',
+)
+
+
+def test_following_the_lock_hint_works_when_a_fixed_joint_shares_a_link_name(tmp_path, rng):
+    """Kinova's Gen3 lite: the last joint moves a massless link END_EFFECTOR, and a fixed joint
+    is named END_EFFECTOR too (URDF allows it). The refusal's hint (lock the joint) must load,
+    with the dynamics of the same arm whose fixed joint has another name."""
+    clash = ('<joint name="tool_joint" type="fixed">', '<joint name="link3" type="fixed">')
+    path = _write(tmp_path, _corpus(_MASSLESS_LINK3, clash))
+    with pytest.raises(ModelError, match=r"massless moving body.*lock_joints=\['joint3'\]"):
+        load_robot(path)
+    r = load_robot(path, lock_joints=["joint3"])
+    assert r.n == 2 and r.joint_names == ["joint1", "joint2"]
+    assert r.locked_joints == {"joint3": 0.0}
+    ref = _reduced_reference(_corpus(_MASSLESS_LINK3), ["joint3"])
+    _assert_same_dynamics(r, ref, rng)
+    # the shared name means the link; the fixed joint's frame is renamed, not lost
+    assert r.model.frames[r.frame_id("link3")].type == pin.FrameType.BODY
+    assert r.model.existFrame("link3__fixed", pin.FrameType.FIXED_JOINT)
+    # and the arm runs: computed torque tracks a sines reference
+    from thesis_ctl import simulate
+    from thesis_ctl.controllers import make
+    from thesis_ctl.experiments import reference_for
+    from thesis_ctl.metrics import thesis_metrics
+
+    res = simulate(r, make("computed_torque", r.copy()), reference_for(r), duration=0.2, dt=1e-3)
+    assert not res.diverged
+    assert max(thesis_metrics(res)["tracking_error_pct"]) < 1e-6
+
+
+def test_a_movable_joint_sharing_a_link_name_keeps_its_name(tmp_path, rng):
+    """A movable joint named like a link (here joint2 → "link1"): any lock used to fail in
+    buildReducedModel ("Several frames match"); it keeps its name, the link keeps the frame."""
+    text = _corpus(
+        ('<joint name="joint2" type="revolute">', '<joint name="link1" type="revolute">')
+    )
+    path = _write(tmp_path, text)
+    for locks in ((), ("joint3",), ("link1",)):
+        r = load_robot(path, lock_joints=locks)
+        expected = [jn for jn in ("joint1", "link1", "joint3") if jn not in locks]
+        assert r.joint_names == expected
+        assert r.model.frames[r.frame_id("link1")].type == pin.FrameType.BODY
+        ref = _reduced_reference(_corpus(), [{"link1": "joint2"}.get(j, j) for j in locks])
+        _assert_same_dynamics(r, ref, rng)
+    r = load_robot(path, lock_joints=["joint3"])
+    joint_frame = r.model.getFrameId("link1", pin.FrameType.JOINT)
+    assert r.model.frames[joint_frame].parentJoint == r.model.getJointId("link1") == 2
+
+
+def test_no_movable_joint_is_refused_at_load_time(tmp_path):
+    """n = 0 used to load and fail later with an unrelated TrajectoryError."""
+    one_link = '<?xml version="1.0"?>\n<robot name="r"><link name="base"/></robot>\n'
+    path = _write(tmp_path, one_link, "nojoint.urdf")
+    with pytest.raises(ModelError, match=r"nojoint\.urdf.*no movable joint: it has no <joint>"):
+        load_robot(path)
+    fixed_only = _corpus(
+        *(
+            (f'<joint name="joint{i}" type="{t}">', f'<joint name="joint{i}" type="fixed">')
+            for i, t in ((1, "revolute"), (2, "revolute"), (3, "prismatic"))
+        )
+    )
+    with pytest.raises(ModelError, match=r"no movable joint: its 4 joint\(s\) are all fixed"):
+        load_robot(_write(tmp_path, fixed_only, "fixed.urdf"))
+    path = _write(tmp_path, _corpus())
+    with pytest.raises(ModelError, match=r"arm\.urdf.*no movable joint after locking"):
+        load_robot(path, lock_joints=["joint1", "joint2", "joint3"])
+    assert load_robot(path, lock_joints=["joint1", "joint2"]).n == 1
+    xacro = (
+        '<?xml version="1.0"?>\n<robot name="r" xmlns:xacro="http://www.ros.org/wiki/xacro">\n'
+        '  <xacro:include filename="arm.xacro"/>\n  <link name="world"/>\n</robot>\n'
+    )
+    with pytest.raises(ModelError, match="expand it with xacro first"):
+        load_robot(_write(tmp_path, xacro, "arm.urdf.xacro"))
+
+
+def test_zero_effort_and_velocity_mean_no_limit_given(tmp_path):
+    """URDF effort="0" (the KUKA ROS-Industrial files) is "not given", not "saturate at 0":
+    inf in Robot.effort_limit and in the model itself; a given limit is kept."""
+    text = _corpus(
+        ('effort="40" velocity="2.0"', 'effort="0" velocity="2.0"'),
+        ('effort="20" velocity="2.0"', 'effort="20" velocity="0"'),
+    )
+    r = load_robot(_write(tmp_path, text))
+    np.testing.assert_array_equal(r.effort_limit, [np.inf, 20.0, 100.0])
+    np.testing.assert_array_equal(r.velocity_limit, [2.0, np.inf, 0.5])
+    np.testing.assert_array_equal(r.model.effortLimit, r.effort_limit)
+    np.testing.assert_array_equal(r.model.velocityLimit, r.velocity_limit)
+    assert np.array_equal(r.copy().effort_limit, r.effort_limit)

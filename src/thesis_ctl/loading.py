@@ -7,7 +7,9 @@ The pipeline never trusts the parsers (see ``shared/notes/pinocchio-facts.md``):
    (:mod:`thesis_ctl.validate`), so nothing malformed reaches Pinocchio's parser;
 3. reject floating/planar joints (fixed-base arms only) and unlocked mimic joints, turn URDF
    ``continuous`` joints into unbounded one-angle revolute joints (so q ∈ Rⁿ, nq = nv);
-4. build the model with Pinocchio from the checked XML, lock the requested joints;
+4. refuse a file with no movable joint (after the locks); build the model with Pinocchio from
+   the checked XML (joints named like a link renamed in that copy, see :func:`load_robot`), lock
+   the requested joints; ``effort``/``velocity`` 0 become ``inf`` (no limit given);
 5. apply the armature convention (below), then check M(q) ≻ 0 and ABA finite.
 
 Armature convention
@@ -289,7 +291,8 @@ def load_robot(
     Raises
     ------
     ModelError
-        Anything wrong with the file or the model, naming the file and the element.
+        Anything wrong with the file or the model, naming the file and the element; also a
+        file with no movable joint once ``lock_joints`` are locked.
     UnknownNameError
         An unknown robot name (the message lists the closest ones).
     """
@@ -336,10 +339,18 @@ def load_robot(
                 element=f"joint {j.name!r}",
             )
 
-    # A locked joint named like a link (so100's "gripper") would become a fixed frame with the
-    # link's name, which buildReducedModel refuses ("Several frames match"): rename it in the copy.
-    link_names = {link.get("name") for link in root.findall("link")}
-    renamed = {jn: f"{jn}__locked" for jn in locks if jn in link_names}
+    moving = [j.name for j in summary.joints if j.type != "fixed" and j.name not in locks]
+    if not moving:
+        raise ModelError(_no_movable_joint(root, summary.joints, locks), source=src)
+
+    # URDF lets a joint share a link's name (Gen3 lite's fixed joint "END_EFFECTOR", so100's
+    # "gripper"). Pinocchio then has two frames of that name, and buildReducedModel (and any
+    # untyped getFrameId) refuses them ("Several frames match the filter"). So in the copy given
+    # to Pinocchio every such joint is renamed: a locked one to NAME__locked and a fixed one to
+    # NAME__fixed (frames only, they stay so); a movable one to NAME__joint, given its own name
+    # back once the model is reduced (Robot.joint_names are the URDF's; Robot.frame_id resolves
+    # the shared name to the link).
+    renamed = _clash_renames(root, summary.joints, locks)
     xml, unbounded = _prepare_xml(root, renamed)
     try:
         model = pin.buildModelFromXML(xml)
@@ -363,6 +374,17 @@ def load_robot(
             q_ref[iq] = q_locked[jn] = min(max(0.0, lo), hi) if wanted is None else wanted
         model = pin.buildReducedModel(model, ids, q_ref)
 
+    original = {new: old for old, new in renamed.items()}
+    for jid in range(1, model.njoints):
+        if model.names[jid] in original:  # a movable joint named like a link: its own name back
+            fid = model.getFrameId(model.names[jid], pin.FrameType.JOINT)
+            model.names[jid] = model.frames[fid].name = original[model.names[jid]]
+    unbounded = [original.get(jn, jn) for jn in unbounded]
+    # URDF effort="0" / velocity="0" mean "not given" (the KUKA files write effort="0"): no
+    # limit, in the model too, so nothing reading model.effortLimit saturates at 0.
+    model.effortLimit = np.where(np.asarray(model.effortLimit) > 0, model.effortLimit, np.inf)
+    model.velocityLimit = np.where(np.asarray(model.velocityLimit) > 0, model.velocityLimit, np.inf)
+
     for jn in unbounded:
         if model.existJointName(jn):
             iq = model.joints[model.getJointId(jn)].idx_q
@@ -382,6 +404,47 @@ def load_robot(
     if bundled and name.startswith("thesis_"):
         robot.thesis_arm = name  # the *_exact variants keep their own id
     return robot
+
+
+def _clash_renames(
+    root: etree._Element, joints: Sequence[validate.JointSummary], locks: tuple[str, ...]
+) -> dict[str, str]:
+    """Joint name → the name it gets in Pinocchio's copy, for every joint named like a link
+    (see :func:`load_robot`); a new name that is taken already gets more underscores."""
+    link_names = {link.get("name") for link in root.findall("link")}
+    taken = link_names | {j.name for j in joints}
+    out: dict[str, str] = {}
+    for j in joints:
+        if j.name not in link_names:
+            continue
+        suffix = "__locked" if j.name in locks else "__fixed" if j.type == "fixed" else "__joint"
+        new = j.name + suffix
+        while new in taken:
+            new += "_"
+        taken.add(new)
+        out[j.name] = new
+    return out
+
+
+_XACRO_NS = "http://www.ros.org/wiki/xacro"
+
+
+def _no_movable_joint(
+    root: etree._Element, joints: Sequence[validate.JointSummary], locks: tuple[str, ...]
+) -> str:
+    """The message for a file without a movable joint (after locks), with what would help."""
+    movable = [j.name for j in joints if j.type != "fixed"]
+    if movable:
+        msg = (
+            f"no movable joint after locking {sorted(locks)!r}: a robot needs at least one "
+            f"(the file's movable joints are {movable!r}; lock fewer)"
+        )
+    else:
+        what = f"its {len(joints)} joint(s) are all fixed" if joints else "it has no <joint>"
+        msg = f"no movable joint: {what}, so there is nothing to control"
+    if any(isinstance(el.tag, str) and el.tag.startswith(f"{{{_XACRO_NS}}}") for el in root.iter()):
+        msg += "; it contains <xacro:...> elements: expand it with xacro first"
+    return msg
 
 
 def _home(robot: Robot, srdf: Path | None, posture: str | None) -> np.ndarray:
@@ -540,7 +603,7 @@ def _link_point_masses(
     for link in root.findall("link"):
         name = link.get("name")
         inertial = link.find("inertial")
-        if inertial is None or not model.existFrame(name):
+        if inertial is None or not model.existFrame(name, pin.FrameType.BODY):
             continue
         mass_el, inertia_el = inertial.find("mass"), inertial.find("inertia")
         if mass_el is None or inertia_el is None:
@@ -551,7 +614,7 @@ def _link_point_masses(
         ]
         if mass <= 0 or any(abs(x) > 1e-12 * max(1.0, mass) for x in moments):
             continue
-        if model.frames[model.getFrameId(name)].parentJoint == 0:
+        if model.frames[model.getFrameId(name, pin.FrameType.BODY)].parentJoint == 0:
             continue
         origin = inertial.find("origin")
         xyz = (0.0, 0.0, 0.0)

@@ -420,7 +420,12 @@ class Robot:
 
     # ------------------------------------------------------------------ frames and payloads
     def frame_id(self, frame: str) -> int:
-        """Index of a Pinocchio frame (URDF link or joint name); ModelError if unknown."""
+        """Index of a Pinocchio frame (URDF link or joint name); ModelError if unknown.
+
+        A name that a link and a joint share (URDF allows it) means the link's frame.
+        """
+        if self.model.existFrame(frame, pin.FrameType.BODY):
+            return self.model.getFrameId(frame, pin.FrameType.BODY)
         if not self.model.existFrame(frame):
             import difflib
 
