@@ -364,12 +364,6 @@ def test_no_movable_joint_is_refused_at_load_time(tmp_path):
     with pytest.raises(ModelError, match=r"arm\.urdf.*no movable joint after locking"):
         load_robot(path, lock_joints=["joint1", "joint2", "joint3"])
     assert load_robot(path, lock_joints=["joint1", "joint2"]).n == 1
-    xacro = (
-        '<?xml version="1.0"?>\n<robot name="r" xmlns:xacro="http://www.ros.org/wiki/xacro">\n'
-        '  <xacro:include filename="arm.xacro"/>\n  <link name="world"/>\n</robot>\n'
-    )
-    with pytest.raises(ModelError, match="expand it with xacro first"):
-        load_robot(_write(tmp_path, xacro, "arm.urdf.xacro"))
 
 
 def test_zero_effort_and_velocity_mean_no_limit_given(tmp_path):

@@ -935,6 +935,25 @@ def test_unknown_extension_elements_warn_and_namespaced_and_known_blocks_pass():
         check(insert_before_end('<gazebo><plugin name="p"/></gazebo>'))
 
 
+@pytest.mark.parametrize(
+    "uri",
+    ["http://www.ros.org/wiki/xacro", "http://ros.org/wiki/xacro", "http://wiki.ros.org/xacro"],
+)
+def test_unexpanded_xacro_is_refused_and_a_mere_declaration_passes(uri):
+    """urdfdom drops <xacro:...> elements silently (UR's ur.urdf.xacro then loaded as n = 0)."""
+    declared = edit('<robot name="arm3"', f'<robot name="arm3" xmlns:xacro="{uri}"')
+    check(declared)  # an expanded file that keeps the declaration is fine
+    text = insert_before_end(
+        '<xacro:include filename="more.xacro"/><xacro:arg name="a"/>', declared
+    )
+    line = next(i for i, row in enumerate(text.splitlines(), 1) if "<xacro:include" in row)
+    refused(
+        text,
+        rf"unexpanded xacro: <xacro:include> \(line {line}\) and 1 more xacro element.*"
+        r"expand it first",
+    )
+
+
 def test_the_issue_typos_on_a_real_ur5():
     """``<inertail>`` in a UR5 link (which dropped 1.377 kg) and ``<orgin>`` in a joint."""
     pytest.importorskip("example_robot_data")

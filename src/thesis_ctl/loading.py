@@ -341,7 +341,7 @@ def load_robot(
 
     moving = [j.name for j in summary.joints if j.type != "fixed" and j.name not in locks]
     if not moving:
-        raise ModelError(_no_movable_joint(root, summary.joints, locks), source=src)
+        raise ModelError(_no_movable_joint(summary.joints, locks), source=src)
 
     # URDF lets a joint share a link's name (Gen3 lite's fixed joint "END_EFFECTOR", so100's
     # "gripper"). Pinocchio then has two frames of that name, and buildReducedModel (and any
@@ -426,12 +426,7 @@ def _clash_renames(
     return out
 
 
-_XACRO_NS = "http://www.ros.org/wiki/xacro"
-
-
-def _no_movable_joint(
-    root: etree._Element, joints: Sequence[validate.JointSummary], locks: tuple[str, ...]
-) -> str:
+def _no_movable_joint(joints: Sequence[validate.JointSummary], locks: tuple[str, ...]) -> str:
     """The message for a file without a movable joint (after locks), with what would help."""
     movable = [j.name for j in joints if j.type != "fixed"]
     if movable:
@@ -442,8 +437,6 @@ def _no_movable_joint(
     else:
         what = f"its {len(joints)} joint(s) are all fixed" if joints else "it has no <joint>"
         msg = f"no movable joint: {what}, so there is nothing to control"
-    if any(isinstance(el.tag, str) and el.tag.startswith(f"{{{_XACRO_NS}}}") for el in root.iter()):
-        msg += "; it contains <xacro:...> elements: expand it with xacro first"
     return msg
 
 

@@ -899,6 +899,29 @@ def _check_elements(root: etree._Element, source: str) -> None:
         )
 
 
+def _check_not_xacro(root: etree._Element, source: str) -> None:
+    """Refuse an unexpanded xacro file: any element in a xacro namespace (ROS writes three URIs,
+    ``http://www.ros.org/wiki/xacro``, ``http://ros.org/wiki/xacro``, ``http://wiki.ros.org/xacro``;
+    all end in ``/xacro``). urdfdom drops such elements silently, so an unexpanded file loads as
+    whatever plain URDF is left, often no joint at all."""
+    found = [
+        el
+        for el in root.iter()
+        if isinstance(el.tag, str)
+        and el.tag.startswith("{")
+        and el.tag[1:].split("}", 1)[0].rstrip("/").endswith("/xacro")
+    ]
+    if found:
+        first = found[0]
+        more = f" and {len(found) - 1} more xacro element(s)" if len(found) > 1 else ""
+        raise ModelError(
+            f"unexpanded xacro: <xacro:{etree.QName(first).localname}> (line "
+            f"{first.sourceline}){more}; expand it first, e.g. `xacro FILE.urdf.xacro > "
+            "FILE.urdf` (xacro is on PyPI)",
+            source=source,
+        )
+
+
 # --------------------------------------------------------------------------------------------------
 # validate_urdf
 
@@ -973,6 +996,7 @@ def validate_urdf(
             element="<robot>",
         )
     link_nodes, joint_nodes = _check_sizes(root, source)
+    _check_not_xacro(root, source)
     _check_elements(root, source)
     if not link_nodes:
         raise ModelError("no <link>: a URDF needs at least one", source=source, element="<robot>")
