@@ -286,7 +286,9 @@ def test_boundary_layer_makes_a_sgn_law_smooth(vertical):
     assert res.meta["method"] == "solve_ivp" and not res.diverged
 
 
-@pytest.mark.parametrize("law_id", ["canudas_adaptive", "observer_uncertainty", "observer_tracking"])
+@pytest.mark.parametrize(
+    "law_id", ["canudas_adaptive", "observer_uncertainty", "observer_tracking"]
+)
 def test_unit_vector_laws_stay_non_smooth_with_a_boundary_layer(vertical, law_id):
     # v = −φ Λ1 S/‖Λ1 S‖ jumps across Λ1 S = 0 whatever the sat width (the laws branch measured
     # a jump of ż ≈ 416 there): such a law must never reach solve_ivp
