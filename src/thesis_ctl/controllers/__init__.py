@@ -15,6 +15,7 @@ from typing import Any, TypeVar
 
 from thesis_ctl.controllers.base import Controller, Gain, Measurement, sgn
 from thesis_ctl.controllers.berghuis import Berghuis
+from thesis_ctl.controllers.bounded_printed import BoundedPrinted
 from thesis_ctl.controllers.canudas import CanudasAdaptive, CanudasNonlinear
 from thesis_ctl.controllers.classic import ComputedTorque, PDGravity
 from thesis_ctl.controllers.defaults import PRINTED_GAINS, printed_gains
@@ -49,6 +50,7 @@ REGISTRY: dict[str, type[Controller]] = {
         CanudasAdaptive,
         CanudasNonlinear,
         *_PROPOSED_ADAPTIVE,
+        BoundedPrinted,
         *_PROPOSED_OBSERVERS,
     )
 }
