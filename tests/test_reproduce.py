@@ -9,7 +9,16 @@ from thesis_ctl.cli import main
 from thesis_ctl.controllers import REGISTRY
 from thesis_ctl.experiments import RunOutcome, RunSpec, run_many, run_one
 from thesis_ctl.loading import bundled_robots
-from thesis_ctl.reproduce import DT, DURATION, TableResult, _claim_verdicts, reproduce
+from thesis_ctl.reproduce import (
+    DT,
+    DURATION,
+    METRIC_NAMES,
+    TableResult,
+    _claim_verdicts,
+    band_spec,
+    reproduce,
+    run_problems,
+)
 from thesis_ctl.thesis_tables import TABLES, Claim
 
 
@@ -90,9 +99,43 @@ def test_smoke_reproduction_of_every_table_with_studies(tmp_path):
         "study-noise.png",
         "study-payload.png",
     } <= figs
-    # the measured numbers are those of the saved runs
-    some = next(r for r in rows if r["table"] == "IX" and r["law"] == "berghuis")
-    assert float(some["printed"]) in (1.7921, 1.531, 0.0452, 0.041)
+    # the measured numbers are those of the saved runs: recompute each from its result file
+    from thesis_ctl.metrics import thesis_metrics
+    from thesis_ctl.result import SimulationResult
+
+    checked = 0
+    for row in rows:
+        if row["table"] != "IX" or row["law"] not in ("berghuis", "whitcomb"):
+            continue
+        path = data["runs"][f"IX-{row['run']}"]["result"]
+        metrics = thesis_metrics(SimulationResult.load(path))
+        expected = float(metrics[row["metric"]][int(row["joint"]) - 1])
+        assert float(row["measured"]) == pytest.approx(expected, rel=1e-12)
+        assert float(row["measured"]) != pytest.approx(float(row["printed"]), rel=1e-3)
+        checked += 1
+    assert checked == 8
+    # every printed string of thesis_tables.py appears verbatim in the report, CSV and JSON
+    printed_csv = {(r["table"], r["run"], r["metric"], r["joint"]): r["printed"] for r in rows}
+    printed_json = {
+        (c["table"], c["run"], c["metric"], str(c["joint"])): c["printed"] for c in data["cells"]
+    }
+    for t, spec in TABLES.items():
+        section = text.split(f"## Table {t} — ")[1].split("\n## ")[0]
+        for run in spec.runs:
+            for metric, vals in run.printed.items():
+                line = next(
+                    ln
+                    for ln in section.splitlines()
+                    if ln.startswith(f"| {run.label} ")
+                    and METRIC_NAMES[metric] in ln
+                    and f"`{run.law}`" in ln
+                    and (("(" + run.key.split("/")[0] + ")") in ln if "/" in run.key else True)
+                    and f"| {run.theta0} |" in ln
+                )
+                for j, s in enumerate(vals):
+                    assert f"| {s} → **" in line, (t, run.key, metric, s)
+                    assert printed_csv[(t, run.key, metric, str(j + 1))] == s
+                    assert printed_json[(t, run.key, metric, str(j + 1))] == s
 
 
 def test_reproduce_cli_one_table(tmp_path, capsys):
@@ -183,3 +226,81 @@ def test_compare_table_overlays_and_payload(tmp_path, capsys):
 def test_compare_unknown_law_fails_before_running(capsys):
     code = main(["compare", "--robot", "ur5", "--controllers", "berghuis,nope"])
     assert code == 2 and "unknown controller 'nope'" in capsys.readouterr().err
+
+
+def test_bands_contain_the_default_and_the_closest_reading_reproduces(tmp_path):
+    """Table IV with --bands (short): every cell's band contains the default reading's number,
+    and the closest reading, run alone, gives the number the report gives for it."""
+    out = tmp_path / "bands"
+    results = reproduce(
+        ["IV"], out=out, duration_scale=0.05, workers=2, bands=True, figures=False, check_step=False
+    )
+    data = json.loads((out / "reproduction.json").read_text())
+    cells = [c for c in data["cells"] if c["table"] == "IV"]
+    assert cells and all("band_min" in c for c in cells)
+    for c in cells:
+        assert c["band_min"] <= c["measured"] <= c["band_max"]
+        assert c["printed_in_band"] == (c["band_min"] <= float(c["printed"]) <= c["band_max"])
+    # a reading that is not the default: bounded's δ = 0.2 is one grid point of three
+    assert {g["name"] for g in data["grids"]["IV"]} == {"m_p", "θ̂(0)", "δ"}
+    assert len(results["IV"].bands["bounded"]) == 3 * 2 * 3
+    cell = next(c for c in cells if c["run"] == "bounded" and c["metric"] == "velocity_error")
+    spec = band_spec("IV", "bounded", cell["closest_reading"], duration_scale=0.05)
+    alone = run_one(spec)
+    assert alone.status == "ok"
+    assert alone.metrics["velocity_error"][cell["joint"] - 1] == pytest.approx(
+        cell["closest_value"], rel=1e-12
+    )
+    text = (out / "reproduction.md").read_text()
+    assert "claims that hold for some reading" in text
+    assert "closest reading (fitted, not printed)" in text
+
+
+def _fake(key, law, status, divergence=None):
+    spec = RunSpec(key=key, robot="thesis_3dof", law=law, trajectory="ABC", duration=1.0, dt=1e-3)
+    return RunOutcome(spec, status, {}, None, None, 0.0, divergence)
+
+
+def test_expected_divergences_are_not_failures():
+    spec = TABLES["II"]
+    div = {"t": 0.4, "cause": "|q| > 1000"}
+    res = TableResult(
+        spec,
+        1.0,
+        1e-3,
+        {
+            "cosine/half/accel_printed": _fake("a", "accel_printed", "diverged", div),
+            "cosine/half/whitcomb": _fake("b", "whitcomb", "diverged", div),
+            "cosine/zero/accel": _fake("c", "accel", "ok"),
+        },
+        {"cosine/zero/accel_printed": _fake("d", "accel_printed", "diverged", div)},
+    )
+    expected, failures = run_problems({"II": res})
+    assert [p["run"] for p in expected] == ["cosine/half/accel_printed"]
+    assert expected[0]["expected"] and "C7" in expected[0]["expected"]
+    # whitcomb is not expected to diverge; accel_printed from θ̂(0) = 0 is not either
+    assert sorted(p["run"] for p in failures) == [
+        "cosine/half/whitcomb",
+        "cosine/zero/accel_printed",
+    ]
+
+
+def test_reproduce_cli_exit_code_tells_expected_from_unexpected(monkeypatch, tmp_path, capsys):
+    import thesis_ctl.reproduce as rp
+
+    div = {"t": 0.4, "cause": "|q| > 1000"}
+
+    def fake(runs):
+        def _reproduce(**kwargs):
+            return {"II": TableResult(TABLES["II"], 1.0, 1e-3, runs, {})}
+
+        return _reproduce
+
+    ok = {"cosine/half/accel_printed": _fake("a", "accel_printed", "diverged", div)}
+    monkeypatch.setattr(rp, "reproduce", fake(ok))
+    assert main(["reproduce", "--table", "II", "--out", str(tmp_path / "a")]) == 0
+    assert "diverged as documented (accel_printed" in capsys.readouterr().out
+    bad = {**ok, "cosine/zero/whitcomb": _fake("b", "whitcomb", "error")}
+    monkeypatch.setattr(rp, "reproduce", fake(bad))
+    assert main(["reproduce", "--table", "II", "--out", str(tmp_path / "b")]) == 3
+    assert "FAILED unexpectedly: II cosine/zero/whitcomb" in capsys.readouterr().out

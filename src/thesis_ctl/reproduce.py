@@ -20,19 +20,40 @@ from __future__ import annotations
 
 import csv
 import io
+import itertools
 import json
 import math
 import platform
+import sys
 import time
-from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any, TextIO
 
 from thesis_ctl.experiments import RunOutcome, RunSpec, run_many
 from thesis_ctl.result import atomic_write_bytes, atomic_write_text
-from thesis_ctl.thesis_tables import TABLES, Claim, PrintedRun, TableSpec
+from thesis_ctl.thesis_tables import (
+    NOT_VARIED,
+    TABLES,
+    UNPRINTED,
+    Claim,
+    PrintedRun,
+    TableSpec,
+    Unprinted,
+    value,
+)
 
-__all__ = ["DT", "DURATION", "TableResult", "reproduce"]
+__all__ = [
+    "DT",
+    "DURATION",
+    "EXPECTED_DIVERGENCES",
+    "TableResult",
+    "band_settings",
+    "band_spec",
+    "reproduce",
+    "run_problems",
+]
 
 #: Simulated time per table (s): signals A–C have a 1 s period and D–F settle within 2 s; G–H
 #: reach their final value at 1.5 s; I and J have periods 6.67 s and 2.86 s.
@@ -116,15 +137,137 @@ NOTES = {
 }
 
 
+#: Runs that diverge because the printed text they implement does (table, run key) → why.
+#: Only these count as expected: any other run that does not finish cleanly is a failure
+#: (``thesis-ctl reproduce`` exits 3).
+EXPECTED_DIVERGENCES = {
+    ("II", "cosine/half/accel_printed"): "the printed adaptation 3.6 diverges from θ̂(0) = ½θ* "
+    "on the cosine signals (its V̇ tacitly sets M̂ = M; errata C7)",
+}
+
+#: A reading of a run's unprinted settings: ((setting name, grid label), ...) in the order of
+#: :func:`band_settings`.
+Reading = tuple[tuple[str, str], ...]
+
+
 @dataclass
 class TableResult:
-    """One reproduced table: its spec and the outcomes at dt and dt/2 by run key."""
+    """One reproduced table: its spec, the outcomes at dt and dt/2 by run key, and (with
+    ``bands``) the outcome of every reading of its unprinted settings by run key."""
 
     spec: TableSpec
     duration: float
     dt: float
     coarse: dict[str, RunOutcome]
     fine: dict[str, RunOutcome]
+    bands: dict[str, dict[Reading, RunOutcome]] = field(default_factory=dict)
+
+
+def band_settings(table: str, run: PrintedRun) -> list[Unprinted]:
+    """The unprinted settings of ``table`` that apply to ``run`` (:data:`UNPRINTED`)."""
+    return [u for u in UNPRINTED.get(table, ()) if u.applies(run.law)]
+
+
+def _readings(table: str, run: PrintedRun) -> list[Reading]:
+    """Every combination of the grids of the settings that apply to ``run``."""
+    settings = band_settings(table, run)
+    grids = [[(u.name, label) for label, _ in u.grid] for u in settings]
+    return [tuple(c) for c in itertools.product(*grids)]
+
+
+def _is_default(table: str, run: PrintedRun, reading: Reading) -> bool:
+    defaults = {u.name: u.default for u in band_settings(table, run)}
+    return all(defaults[name] == label for name, label in reading)
+
+
+def _apply(spec: RunSpec, law: str, setting: Unprinted, val: Any) -> RunSpec:
+    from thesis_ctl.controllers import get
+
+    if setting.target == "theta0":
+        return replace(spec, theta0=val)
+    if setting.target == "payload":
+        return replace(spec, payload=(float(val), "payload"))
+    if setting.target == "gains_by_signal":
+        val = val[spec.trajectory]
+    if setting.target in ("gains", "gains_by_signal"):
+        known = get(law).gain_specs
+        return replace(spec, gains={**spec.gains, **{k: v for k, v in val.items() if k in known}})
+    raise ValueError(f"unknown target {setting.target!r} of setting {setting.name!r}")
+
+
+def band_spec(
+    table: str, run_key: str, reading: dict[str, str], duration_scale: float = 1.0
+) -> RunSpec:
+    """The run ``run_key`` of ``table`` under ``reading`` ({setting name: grid label}; settings
+    not named keep the default reading), at the table's step, not saved."""
+    run = next(r for r in TABLES[table].runs if r.key == run_key)
+    spec = _spec_for(table, run, DURATION[table] * duration_scale, DT[table], None, "")
+    tag = []
+    for u in band_settings(table, run):
+        labels = [label for label, _ in u.grid]
+        label = reading.get(u.name, u.default)
+        tag.append(str(labels.index(label)))
+        val = dict(u.grid)[label]
+        if val is not None:
+            spec = _apply(spec, run.law, u, val)
+    return replace(spec, key=spec.key + "-band-" + "-".join(tag))
+
+
+def run_problems(results: dict[str, TableResult]) -> tuple[list[dict], list[dict]]:
+    """(expected, failures): every run of the tables that did not finish cleanly, split into
+    the divergences :data:`EXPECTED_DIVERGENCES` documents and everything else. A reading of
+    the bands that diverges is not a failure (it is left out of the band); one that errors is.
+    """
+    expected: list[dict] = []
+    failures: list[dict] = []
+    for t, res in results.items():
+        for step, outcomes in (("dt", res.coarse), ("dt/2", res.fine)):
+            for key, o in outcomes.items():
+                if o.status == "ok":
+                    continue
+                why = EXPECTED_DIVERGENCES.get((t, key)) if o.status == "diverged" else None
+                item = _problem(t, key, step, o, why)
+                (expected if why else failures).append(item)
+        for key, readings in res.bands.items():
+            for reading, o in readings.items():
+                if o.status == "error":
+                    failures.append(_problem(t, key, _reading_text(reading), o, None))
+    return expected, failures
+
+
+def _problem(t: str, key: str, step: str, o: RunOutcome, why: str | None) -> dict:
+    div = o.divergence or {}
+    return {
+        "table": t,
+        "run": key,
+        "law": o.spec.law,
+        "step": step,
+        "status": o.status,
+        "t": div.get("t"),
+        "cause": (o.error or "").splitlines()[0] if o.error else div.get("cause", o.status),
+        "expected": why,
+    }
+
+
+def _reading_text(reading: Reading) -> str:
+    return "; ".join(f"{name} = {label}" for name, label in reading)
+
+
+def _progress_printer(total: int, stream: TextIO) -> Callable[[RunOutcome], None]:
+    """A callback for ``run_many``: "reproduce: 37/110 runs, 45 s elapsed" on one line."""
+    t0 = time.perf_counter()
+    done = [0]
+
+    def tick(_outcome: RunOutcome) -> None:
+        done[0] += 1
+        stream.write(
+            f"\rreproduce: {done[0]}/{total} runs, {time.perf_counter() - t0:.0f} s elapsed"
+        )
+        if done[0] == total:
+            stream.write("\n")
+        stream.flush()
+
+    return tick
 
 
 def _spec_for(
@@ -154,6 +297,7 @@ def reproduce(
     figures: bool = True,
     check_step: bool = True,
     studies: bool = False,
+    bands: bool = False,
 ) -> dict[str, TableResult]:
     """Run the tables and (with ``out``) write the report, data and figures.
 
@@ -168,7 +312,7 @@ def reproduce(
     workers
         Worker processes (default: all cores).
     progress
-        Show a progress bar.
+        Show progress (runs done / total, elapsed time) on stderr.
     figures
         Write the figures.
     check_step
@@ -176,6 +320,10 @@ def reproduce(
     studies
         Also run the velocity-noise and payload studies (:mod:`thesis_ctl.studies`) and add
         them to the report.
+    bands
+        Also run every reading of each table's unprinted settings (:data:`UNPRINTED`) and
+        report, per cell, the band [min, max] over them, whether the printed number lies in
+        it and the closest reading; and per claim whether some reading supports it.
     """
     from thesis_ctl.errors import ConfigError
 
@@ -206,25 +354,38 @@ def reproduce(
         from thesis_ctl import studies as st
         from thesis_ctl.controllers import REGISTRY
 
-        study_laws = [k for k in REGISTRY if k != "accel_printed"]
+        study_laws = [k for k in REGISTRY if k not in ("accel_printed", "bounded_printed")]
         save = None if out_path is None else str(out_path / "runs")
         study_specs = (
             st.noise_specs(study_laws, duration_scale=duration_scale, save=save),
             st.payload_specs(duration_scale=duration_scale, save=save),
         )
+    band_specs: list[tuple[str, str, Reading, RunSpec]] = []
+    if bands:
+        for t in needed:
+            for run in TABLES[t].runs:
+                for reading in _readings(t, run):
+                    if not _is_default(t, run, reading):
+                        spec = band_spec(t, run.key, dict(reading), duration_scale)
+                        band_specs.append((t, run.key, reading, spec))
     extra = [s for *_, s in study_specs[0]] + [s for _, s in study_specs[1]]
+    all_specs = [s for *_, s in specs] + [s for *_, s in band_specs] + extra
     t0 = time.perf_counter()
     outcomes = run_many(
-        [s for *_, s in specs] + extra,
+        all_specs,
         workers=workers,
-        progress=progress,
+        progress=_progress_printer(len(all_specs), sys.stderr) if progress else False,
         desc="thesis tables" + (" and studies" if studies else ""),
     )
     wall = time.perf_counter() - t0
+    band_outcomes = outcomes[len(specs) : len(specs) + len(band_specs)]
     study_results = None
     if studies:
         study_results = st.collect(
-            study_laws, *study_specs, outcomes[len(specs) :], duration_scale=duration_scale
+            study_laws,
+            *study_specs,
+            outcomes[len(specs) + len(band_specs) :],
+            duration_scale=duration_scale,
         )
     outcomes = outcomes[: len(specs)]
     results: dict[str, TableResult] = {}
@@ -232,15 +393,22 @@ def reproduce(
         results[t] = TableResult(TABLES[t], DURATION[t] * duration_scale, DT[t], {}, {})
     for (t, key, which, _), outcome in zip(specs, outcomes, strict=True):
         getattr(results[t], which)[key] = outcome
+    if bands:
+        for t in needed:
+            for run in TABLES[t].runs:
+                default = next(r for r in _readings(t, run) if _is_default(t, run, r))
+                results[t].bands[run.key] = {default: results[t].coarse[run.key]}
+        for (t, key, reading, _), outcome in zip(band_specs, band_outcomes, strict=True):
+            results[t].bands[key][reading] = outcome
     if out_path is not None:
         _write(results, wanted, out_path, wall, workers, figures, study_results)
     return results
 
 
 # ----------------------------------------------------------------------------- report
-def _measured(res: TableResult, key: str, metric: str, joint: int, fine: bool = False):
+def _measured(res: TableResult, key: str, metric: str, joint: int | None, fine: bool = False):
     outcome = (res.fine if fine else res.coarse).get(key)
-    if outcome is None or outcome.status == "error":
+    if joint is None or outcome is None or outcome.status == "error":
         return None
     vals = outcome.metrics.get(metric)
     if vals is None or joint >= len(vals):
@@ -276,12 +444,20 @@ def _claim_verdicts(claim: Claim, table: TableResult, results: dict[str, TableRe
     )
 
 
-def _printed(spec: TableSpec, key: str, metric: str, joint: int):
+def _printed_str(spec: TableSpec, key: str, metric: str, joint: int | None) -> str | None:
+    """The printed string of a cell, as the thesis prints it (None if not printed)."""
+    if joint is None:
+        return None
     for run in spec.runs:
         if run.key == key:
             vals = run.printed.get(metric)
-            return None if vals is None else float(vals[joint])
+            return None if vals is None else vals[joint]
     return None
+
+
+def _printed(spec: TableSpec, key: str, metric: str, joint: int | None) -> float | None:
+    s = _printed_str(spec, key, metric, joint)
+    return None if s is None else value(s)
 
 
 def _rel_diff(a, b):
@@ -291,6 +467,66 @@ def _rel_diff(a, b):
         return None
     den = max(abs(a), abs(b), 1e-6)
     return abs(a - b) / den
+
+
+def _cell_band(res: TableResult, key: str, metric: str, joint: int, printed: float) -> dict:
+    """Band of one cell over the readings of its run: min, max, whether the printed value is
+    inside, the closest reading (fitted, not printed) and its number."""
+    readings = res.bands.get(key)
+    if not readings:
+        return {}
+    vals: list[tuple[float, Reading]] = []
+    excluded = 0
+    for reading, o in readings.items():
+        m = o.metrics.get(metric) if o.status == "ok" else None
+        if m is None or joint >= len(m) or not math.isfinite(float(m[joint])):
+            excluded += 1
+            continue
+        vals.append((float(m[joint]), reading))
+    if not vals:
+        return {"band_readings": 0, "band_excluded": excluded}
+    lo = min(v for v, _ in vals)
+    hi = max(v for v, _ in vals)
+    best, reading = min(vals, key=lambda x: abs(x[0] - printed))
+    return {
+        "band_min": lo,
+        "band_max": hi,
+        "printed_in_band": bool(lo <= printed <= hi),
+        "closest_reading": dict(reading),
+        "closest_value": best,
+        "band_readings": len(vals),
+        "band_excluded": excluded,
+    }
+
+
+def _claim_some_reading(claim: Claim, table: TableResult, results: dict[str, TableResult]):
+    """Whether some reading of the unprinted settings (of both tables, one value per setting
+    name) gives better < worse: ("yes" / "no" / "n/a", the first reading that does)."""
+    other = results.get(claim.worse_table) if claim.worse_table else table
+    if other is None or claim.joint is None or not table.bands or not other.bands:
+        return "n/a", None
+    run_b = next(r for r in table.spec.runs if r.key == claim.better)
+    run_w = next(r for r in other.spec.runs if r.key == claim.worse)
+    set_b = band_settings(table.spec.id, run_b)
+    set_w = band_settings(other.spec.id, run_w)
+    grids: dict[str, list[str]] = {}
+    for u in set_b + set_w:
+        grids.setdefault(u.name, [label for label, _ in u.grid])
+    names = list(grids)
+    seen = False
+    for labels in itertools.product(*grids.values()):
+        reading = dict(zip(names, labels, strict=True))
+        ob = table.bands[run_b.key].get(tuple((u.name, reading[u.name]) for u in set_b))
+        ow = other.bands[run_w.key].get(tuple((u.name, reading[u.name]) for u in set_w))
+        if ob is None or ow is None or ob.status != "ok" or ow.status != "ok":
+            continue
+        mb, mw = ob.metrics.get(claim.metric), ow.metrics.get(claim.metric)
+        if mb is None or mw is None:
+            continue
+        seen = True
+        if float(mb[claim.joint]) < float(mw[claim.joint]):
+            return "yes", reading
+    return ("no" if seen else "n/a"), None
 
 
 def _rows(results: dict[str, TableResult], wanted):
@@ -321,6 +557,7 @@ def _rows(results: dict[str, TableResult], wanted):
                             "status": None if oc is None else oc.status,
                             "dt": res.dt,
                             "duration": res.duration,
+                            **_cell_band(res, run.key, metric, j, value(p)),
                         }
                     )
     return rows
@@ -330,11 +567,20 @@ def _write(results, wanted, out: Path, wall: float, workers, figures: bool, stud
     from thesis_ctl import __version__
 
     rows = _rows(results, wanted)
+    banded = any(results[t].bands for t in wanted)
+    fields = list(dict.fromkeys(k for r in rows for k in r)) or ["table"]
     buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else ["table"])
+    writer = csv.DictWriter(buf, fieldnames=fields, restval="")
     writer.writeheader()
-    writer.writerows(rows)
+    for r in rows:
+        flat = dict(r)
+        if isinstance(flat.get("closest_reading"), dict):
+            flat["closest_reading"] = "; ".join(
+                f"{k} = {v}" for k, v in flat["closest_reading"].items()
+            )
+        writer.writerow(flat)
     atomic_write_text(out / "reproduction.csv", buf.getvalue())
+    expected, failures = run_problems({t: results[t] for t in results})
     claims_json = []
     lines = [
         "# Reproduction of the thesis's Tables II–IX",
@@ -381,38 +627,49 @@ def _write(results, wanted, out: Path, wall: float, workers, figures: bool, stud
         for (_run, metric), cells in groups.items():
             first = cells[0]
             group = f" ({first['run'].split('/')[0]})" if "/" in first["run"] else ""
-            vals = " | ".join(f"{_fmt(c['printed'])} → **{_fmt(c['measured'])}**" for c in cells)
+            vals = " | ".join(f"{c['printed']} → **{_fmt(c['measured'])}**" for c in cells)
             steps = [c["step_rel_diff"] for c in cells if c["step_rel_diff"] is not None]
             lines.append(
                 f"| {first['label']}{group} | `{first['law']}` | {first['theta0']} | "
                 f"{METRIC_NAMES[metric]} | {vals} | {_fmt(max(steps) if steps else None, 2)} |"
             )
-        problems = [(k, o) for k, o in res.coarse.items() if o.status != "ok"]
-        problems += [(k + " (dt/2)", o) for k, o in res.fine.items() if o.status != "ok"]
+        problems = [
+            p for p in expected + failures if p["table"] == t and p["step"] in ("dt", "dt/2")
+        ]
         if problems:
             lines.append("")
-            for k, o in problems:
-                why = (
-                    o.error.splitlines()[0]
-                    if o.error
-                    else f"diverged at t = {o.divergence['t']:.4g} s: {o.divergence['cause']}"
-                    if o.divergence
-                    else o.status
+            for p in problems:
+                at = f" at t = {p['t']:.4g} s" if p["t"] is not None else ""
+                tag = f"expected: {p['expected']}" if p["expected"] else "**not expected**"
+                lines.append(
+                    f"- `{p['run']}` (step {p['step']}): {p['status']}{at}: {p['cause']} "
+                    f"(metrics up to there) — {tag}"
                 )
-                lines.append(f"- **{k}: {o.status}** — {why} (metrics up to there)")
         lines += [
             "",
             f'The table\'s text: *"{spec.text_claim}"*',
             "",
-            "| claim | the print supports it | the measurement supports it |",
-            "|---|---|---|",
+            "| claim | the print supports it | the measurement supports it |"
+            + (" some reading supports it |" if banded else ""),
+            "|---|---|---|" + ("---|" if banded else ""),
         ]
-        n_yes = n_tot = 0
+        n_yes = n_tot = n_some = 0
         for claim in spec.claims:
-            pv, mv, pb, pw, mb, mw = _claim_verdicts(claim, res, results)
+            pv, mv, _pb, _pw, mb, mw = _claim_verdicts(claim, res, results)
+            other = TABLES[claim.worse_table] if claim.worse_table else spec
+            sb = _printed_str(spec, claim.better, claim.metric, claim.joint) or "—"
+            sw = _printed_str(other, claim.worse, claim.metric, claim.joint) or "—"
+            some, reading = _claim_some_reading(claim, res, results) if banded else ("n/a", None)
+            n_some += some == "yes"
+            extra = ""
+            if banded:
+                extra = (
+                    f" {some}"
+                    + (f" ({_reading_text(tuple(reading.items()))})" if reading else "")
+                    + " |"
+                )
             lines.append(
-                f"| {claim.text} | {pv} ({_fmt(pb)} vs {_fmt(pw)}) | "
-                f"{mv} ({_fmt(mb)} vs {_fmt(mw)}) |"
+                f"| {claim.text} | {pv} ({sb} vs {sw}) | {mv} ({_fmt(mb)} vs {_fmt(mw)}) |{extra}"
             )
             claims_json.append(
                 {
@@ -422,12 +679,16 @@ def _write(results, wanted, out: Path, wall: float, workers, figures: bool, stud
                     "joint": None if claim.joint is None else claim.joint + 1,
                     "printed_supports": pv,
                     "measured_supports": mv,
-                    "printed": [pb, pw],
+                    "printed": [sb, sw],
                     "measured": [mb, mw],
+                    "some_reading_supports": some if banded else None,
+                    "supporting_reading": reading,
                 }
             )
             n_tot += mv != "n/a"
             n_yes += mv == "yes"
+        # the thesis's cells: the literal variants (`*_printed`) repeat the printed numbers
+        cells_t = [r for r in rows if r["table"] == t and not r["law"].endswith("_printed")]
         summary.append(
             (
                 t,
@@ -435,6 +696,9 @@ def _write(results, wanted, out: Path, wall: float, workers, figures: bool, stud
                 n_tot,
                 sum(_claim_verdicts(c, res, results)[0] == "yes" for c in spec.claims),
                 len(spec.claims),
+                n_some if banded else None,
+                sum(bool(r.get("printed_in_band")) for r in cells_t) if banded else None,
+                len(cells_t),
             )
         )
         steps = [
@@ -452,13 +716,19 @@ def _write(results, wanted, out: Path, wall: float, workers, figures: bool, stud
                     "maxima depend on dt."
                 ),
             ]
+        if banded:
+            lines += ["", *_band_section(t, res, [r for r in rows if r["table"] == t])]
         if t in NOTES:
             lines += ["", f"Notes: {NOTES[t]}"]
         if figures:
             lines += ["", *_figures(t, res, out)]
         lines.append("")
     first_table = next(i for i, ln in enumerate(lines) if ln.startswith("## Table "))
-    lines[first_table:first_table] = [*_summary_table(summary), ""]
+    lines[first_table:first_table] = [
+        *_summary_table(summary, banded),
+        "",
+        *_problems_section(expected, failures),
+    ]
     if studies is not None:
         from thesis_ctl.studies import report_sections
 
@@ -471,6 +741,24 @@ def _write(results, wanted, out: Path, wall: float, workers, figures: bool, stud
         "dt": {t: results[t].dt for t in wanted},
         "cells": rows,
         "claims": claims_json,
+        "grids": {
+            t: [
+                {
+                    "name": u.name,
+                    "reason": u.reason,
+                    "grid": [label for label, _ in u.grid],
+                    "default": u.default,
+                    "laws": list(u.laws),
+                }
+                for u in UNPRINTED.get(t, ())
+            ]
+            for t in wanted
+        }
+        if banded
+        else None,
+        "not_varied": NOT_VARIED if banded else None,
+        "expected_divergences": expected,
+        "failures": failures,
         "runs": {
             o.spec.key: {
                 "status": o.status,
@@ -486,15 +774,101 @@ def _write(results, wanted, out: Path, wall: float, workers, figures: bool, stud
     atomic_write_bytes(out / "reproduction.json", json.dumps(data, indent=1).encode())
 
 
-def _summary_table(summary) -> list[str]:
-    lines = [
-        "## Summary",
+def _summary_table(summary, banded: bool) -> list[str]:
+    head = "| table | claims the print supports | claims the measurement supports |"
+    rule = "|---|---|---|"
+    if banded:
+        head += " claims that hold for some reading | cells whose printed value lies in the band |"
+        rule += "---|---|"
+    lines = ["## Summary", "", head, rule]
+    tot_row = [0] * 7
+    for t, yes, tot, pyes, ptot, some, inband, ncells in summary:
+        row = f"| {t} | {pyes} / {ptot} | {yes} / {tot} |"
+        if banded:
+            row += f" {some} / {ptot} | {inband} / {ncells} |"
+        lines.append(row)
+        for i, x in enumerate((pyes, ptot, yes, tot, some or 0, inband or 0, ncells)):
+            tot_row[i] += x
+    pyes, ptot, yes, tot, some, inband, ncells = tot_row
+    row = f"| all | {pyes} / {ptot} | {yes} / {tot} |"
+    if banded:
+        row += f" {some} / {ptot} | {inband} / {ncells} |"
+    lines.append(row)
+    lines += [
         "",
-        "| table | claims the print supports | claims the measurement supports |",
-        "|---|---|---|",
+        "*Measurement*: the default reading (printed values wherever the thesis prints one; "
+        "our choices, stated per table, elsewhere)."
+        + (
+            " Cells are the thesis's printed cells (the `*_printed` literal variants, which "
+            "repeat the printed numbers, are not counted)."
+            " *Some reading*: at least one combination of the table's unprinted settings "
+            "(grids below each table) supports the claim. *Band*: [min, max] of the measured "
+            "number over those combinations."
+            if banded
+            else " Run with `--bands` for the bands over the unprinted settings."
+        ),
     ]
-    for t, yes, tot, pyes, ptot in summary:
-        lines.append(f"| {t} | {pyes} / {ptot} | {yes} / {tot} |")
+    return lines
+
+
+def _problems_section(expected: list[dict], failures: list[dict]) -> list[str]:
+    """Runs that did not finish cleanly: expected divergences (documented) and failures."""
+    if not expected and not failures:
+        return []
+    lines = [
+        "## Runs that did not finish cleanly",
+        "",
+        f"{len(expected)} expected divergence(s) (the printed text diverges; documented) and "
+        f"{len(failures)} failure(s).",
+        "",
+        "| table | run | step / reading | status | at t (s) | cause | expected? |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for p in expected + failures:
+        at = f"{p['t']:.4g}" if p["t"] is not None else "—"
+        lines.append(
+            f"| {p['table']} | `{p['run']}` | {p['step']} | {p['status']} | {at} | "
+            f"{p['cause']} | {('yes: ' + p['expected']) if p['expected'] else '**no**'} |"
+        )
+    lines.append("")
+    return lines
+
+
+def _band_section(t: str, res: TableResult, rows: list[dict]) -> list[str]:
+    """The table's unprinted settings with their grids, and each cell's band."""
+    settings = UNPRINTED.get(t, ())
+    lines = [f"**Bands over the unprinted settings of Table {t}.**", ""]
+    if not settings:
+        lines.append("No unprinted setting of this table is varied (see the list below).")
+    for u in settings:
+        grid = ", ".join(label for label, _ in u.grid)
+        laws = ", ".join(f"`{law}`" for law in u.laws)
+        lines.append(f"- *{u.name}* ∈ {{{grid}}} for {laws}: {u.reason}")
+    lines.append("")
+    if settings:
+        lines += [
+            "| run | response | joint | printed | default reading | band [min, max] | "
+            "printed in band | closest reading (fitted, not printed) → its value |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for r in rows:
+            if "band_min" not in r:
+                continue
+            inside = "yes" if r["printed_in_band"] else "no"
+            reading = _reading_text(tuple(r["closest_reading"].items())) or "—"
+            lines.append(
+                f"| {r['run']} | {METRIC_NAMES[r['metric']]} | {r['joint']} | {r['printed']} | "
+                f"{_fmt(r['measured'])} | [{_fmt(r['band_min'])}, {_fmt(r['band_max'])}] | "
+                f"{inside} | {reading} → {_fmt(r['closest_value'])} |"
+            )
+        excluded = sum(
+            1 for readings in res.bands.values() for o in readings.values() if o.status != "ok"
+        )
+        if excluded:
+            lines += [
+                "",
+                f"{excluded} reading(s) did not finish cleanly and are left out of the bands.",
+            ]
     return lines
 
 

@@ -14,12 +14,26 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["TABLES", "Claim", "PrintedRun", "TableSpec"]
+__all__ = [
+    "NOT_VARIED",
+    "TABLES",
+    "UNPRINTED",
+    "Claim",
+    "PrintedRun",
+    "TableSpec",
+    "Unprinted",
+    "value",
+]
 
 TRACK = "tracking_error_pct"
 VEL = "velocity_error"
 OBS = "observation_error_pct"
 VOBS = "velocity_observation_error"
+
+
+def value(printed: str) -> float:
+    """The number a printed string stands for (``"5.1231"`` → 5.1231)."""
+    return float(printed)
 
 
 @dataclass(frozen=True)
@@ -35,7 +49,8 @@ class PrintedRun:
     law, robot, letters, theta0
         What is simulated.
     printed
-        metric → per-joint printed values.
+        metric → per-joint printed values, as the strings the thesis prints (``"5.1231"``,
+        ``"110.00"``): the report shows them verbatim; :func:`value` turns one into a float.
     gains
         Overrides of the law's defaults that this table prints (e.g. Table IX's shared settings).
     setting
@@ -48,7 +63,7 @@ class PrintedRun:
     robot: str
     letters: str
     theta0: str
-    printed: dict[str, tuple[float, ...]]
+    printed: dict[str, tuple[str, ...]]
     gains: dict[str, Any] = field(default_factory=dict)
     setting: str = ""
 
@@ -96,23 +111,23 @@ def _claims_all(metrics, better, worse, label_b, label_w, worse_table=None, join
 # (cosine) and D–F (exponential), θ̂(0) = 0 and ½θ*. Two gain settings are printed (line 1536):
 # we read the first for the cosine signals and the second for the exponential ones.
 _II = []
-_II_PRINTED = {
+_II_PRINTED: dict[tuple[str, str], dict[str, dict[str, tuple[str, ...]]]] = {
     # (signal, theta0): {law: {metric: values}}
     ("cosine", "zero"): {
-        "whitcomb": {TRACK: (0.5421, 0.8536, 0.2625), VEL: (0.1758, 0.1621, 0.2739)},
-        "accel": {TRACK: (0.4238, 0.2921, 0.2252), VEL: (0.1059, 0.1389, 0.1532)},
+        "whitcomb": {TRACK: ("0.5421", "0.8536", "0.2625"), VEL: ("0.1758", "0.1621", "0.2739")},
+        "accel": {TRACK: ("0.4238", "0.2921", "0.2252"), VEL: ("0.1059", "0.1389", "0.1532")},
     },
     ("cosine", "half"): {
-        "whitcomb": {TRACK: (1.2010, 0.8525, 0.6754), VEL: (0.4182, 0.1852, 0.2218)},
-        "accel": {TRACK: (0.4421, 0.7649, 0.4558), VEL: (0.0853, 0.1652, 0.2025)},
+        "whitcomb": {TRACK: ("1.2010", "0.8525", "0.6754"), VEL: ("0.4182", "0.1852", "0.2218")},
+        "accel": {TRACK: ("0.4421", "0.7649", "0.4558"), VEL: ("0.0853", "0.1652", "0.2025")},
     },
     ("exponential", "zero"): {
-        "whitcomb": {TRACK: (1.9121, 0.6989, 0.8995), VEL: (0.0652, 0.0295, 0.0713)},
-        "accel": {TRACK: (0.5012, 0.1105, 0.9115), VEL: (0.0031, 0.0009, 0.0052)},
+        "whitcomb": {TRACK: ("1.9121", "0.6989", "0.8995"), VEL: ("0.0652", "0.0295", "0.0713")},
+        "accel": {TRACK: ("0.5012", "0.1105", "0.9115"), VEL: ("0.0031", "0.0009", "0.0052")},
     },
     ("exponential", "half"): {
-        "whitcomb": {TRACK: (1.8992, 0.3821, 0.4231), VEL: (0.0341, 0.0272, 0.0523)},
-        "accel": {TRACK: (1.7539, 0.3415, 0.3828), VEL: (0.0336, 0.0270, 0.0476)},
+        "whitcomb": {TRACK: ("1.8992", "0.3821", "0.4231"), VEL: ("0.0341", "0.0272", "0.0523")},
+        "accel": {TRACK: ("1.7539", "0.3415", "0.3828"), VEL: ("0.0336", "0.0270", "0.0476")},
     },
 }
 _II_SETTINGS = {
@@ -183,7 +198,7 @@ _III = (
         "thesis_2dof_payload",
         "GH",
         "zero",
-        {TRACK: (0.7132, 0.7484), VEL: (0.4232, 0.5251)},
+        {TRACK: ("0.7132", "0.7484"), VEL: ("0.4232", "0.5251")},
     ),
     PrintedRun(
         "case1",
@@ -192,7 +207,7 @@ _III = (
         "thesis_2dof_payload",
         "GH",
         "zero",
-        {TRACK: (0.6250, 0.6521), VEL: (0.3952, 0.3946)},
+        {TRACK: ("0.6250", "0.6521"), VEL: ("0.3952", "0.3946")},
     ),
     PrintedRun(
         "case2",
@@ -201,7 +216,7 @@ _III = (
         "thesis_2dof_payload",
         "GH",
         "zero",
-        {TRACK: (0.3235, 0.5473), VEL: (0.4175, 0.3879)},
+        {TRACK: ("0.3235", "0.5473"), VEL: ("0.4175", "0.3879")},
     ),
     PrintedRun(
         "case3",
@@ -210,7 +225,7 @@ _III = (
         "thesis_2dof_payload",
         "GH",
         "zero",
-        {TRACK: (0.6310, 0.5488), VEL: (0.3681, 0.4190)},
+        {TRACK: ("0.6310", "0.5488"), VEL: ("0.3681", "0.4190")},
     ),
 )
 _III_CLAIMS = sum(
@@ -230,7 +245,16 @@ _IV = (
         "thesis_2dof_payload",
         "GH",
         "zero",
-        {TRACK: (0.4225, 0.2251), VEL: (0.4228, 0.1326)},
+        {TRACK: ("0.4225", "0.2251"), VEL: ("0.4228", "0.1326")},
+    ),
+    PrintedRun(  # the law exactly as printed (3.39–3.40, 5.15), beside our `bounded`
+        "bounded_printed",
+        "Proposed case, 3.39–3.40 with 5.15's W as printed",
+        "bounded_printed",
+        "thesis_2dof_payload",
+        "GH",
+        "zero",
+        {TRACK: ("0.4225", "0.2251"), VEL: ("0.4228", "0.1326")},
     ),
 )
 _IV_CLAIMS = _claims_all(
@@ -246,7 +270,12 @@ _V = (
         "thesis_2dof_vertical",
         "IJ",
         "zero",
-        {TRACK: (5.600, 3.00), OBS: (93.1, 108.5), VEL: (0.0432, 0.1825), VOBS: (0.2565, 0.2118)},
+        {
+            TRACK: ("5.600", "3.00"),
+            OBS: ("93.1", "108.5"),
+            VEL: ("0.0432", "0.1825"),
+            VOBS: ("0.2565", "0.2118"),
+        },
     ),
     PrintedRun(
         "proposed",
@@ -255,7 +284,12 @@ _V = (
         "thesis_2dof_vertical",
         "IJ",
         "zero",
-        {TRACK: (4.200, 1.43), OBS: (93.1, 108.5), VEL: (0.0302, 0.0296), VOBS: (0.1056, 0.1554)},
+        {
+            TRACK: ("4.200", "1.43"),
+            OBS: ("93.1", "108.5"),
+            VEL: ("0.0302", "0.0296"),
+            VOBS: ("0.1056", "0.1554"),
+        },
     ),
 )
 _V_CLAIMS = _claims_all((TRACK, VEL, VOBS), "proposed", "canudas", "proposed", "Canudas [10]")
@@ -269,7 +303,12 @@ _VI = (
         "thesis_2dof_vertical",
         "IJ",
         "zero",
-        {TRACK: (3.5, 1.26), OBS: (110.00, 145.2), VEL: (0.0177, 0.0412), VOBS: (0.0294, 0.0425)},
+        {
+            TRACK: ("3.5", "1.26"),
+            OBS: ("110.00", "145.2"),
+            VEL: ("0.0177", "0.0412"),
+            VOBS: ("0.0294", "0.0425"),
+        },
     ),
 )
 _VI_CLAIMS = _claims_all(
@@ -290,7 +329,12 @@ _VII = (
         "thesis_2dof_vertical",
         "IJ",
         "true",
-        {TRACK: (1.2, 1.63), OBS: (3.2, 4.8), VEL: (0.0075, 0.0252), VOBS: (0.1675, 0.730)},
+        {
+            TRACK: ("1.2", "1.63"),
+            OBS: ("3.2", "4.8"),
+            VEL: ("0.0075", "0.0252"),
+            VOBS: ("0.1675", "0.730"),
+        },
     ),
     PrintedRun(
         "proposed",
@@ -299,7 +343,12 @@ _VII = (
         "thesis_2dof_vertical",
         "IJ",
         "true",
-        {TRACK: (0.22, 0.14), OBS: (0.55, 1.03), VEL: (0.0042, 0.0047), VOBS: (0.0142, 0.0125)},
+        {
+            TRACK: ("0.22", "0.14"),
+            OBS: ("0.55", "1.03"),
+            VEL: ("0.0042", "0.0047"),
+            VOBS: ("0.0142", "0.0125"),
+        },
     ),
 )
 _VII_CLAIMS = _claims_all(
@@ -315,7 +364,12 @@ _VIII = (
         "thesis_2dof_vertical",
         "IJ",
         "true",
-        {TRACK: (0.12, 0.026), OBS: (0.55, 1.03), VEL: (0.0026, 0.0042), VOBS: (0.0122, 0.0106)},
+        {
+            TRACK: ("0.12", "0.026"),
+            OBS: ("0.55", "1.03"),
+            VEL: ("0.0026", "0.0042"),
+            VOBS: ("0.0122", "0.0106"),
+        },
     ),
 )
 _VIII_CLAIMS = _claims_all(
@@ -340,7 +394,7 @@ _IX = (
         "thesis_2dof_vertical",
         "IJ",
         "zero",
-        {TRACK: (5.1231, 3.8230), VEL: (0.0323, 0.0852)},
+        {TRACK: ("5.1231", "3.8230"), VEL: ("0.0323", "0.0852")},
         dict(_IX_SHARED, eps0=0.045),
     ),
     PrintedRun(
@@ -350,7 +404,7 @@ _IX = (
         "thesis_2dof_vertical",
         "IJ",
         "zero",
-        {TRACK: (1.267, 0.3221), VEL: (0.0068, 0.0168)},
+        {TRACK: ("1.267", "0.3221"), VEL: ("0.0068", "0.0168")},
         dict(_IX_SHARED, eps0=0.045),
     ),
     PrintedRun(
@@ -360,7 +414,7 @@ _IX = (
         "thesis_2dof_vertical",
         "IJ",
         "zero",
-        {TRACK: (1.267, 0.3221), VEL: (0.0068, 0.0168)},
+        {TRACK: ("1.267", "0.3221"), VEL: ("0.0068", "0.0168")},
         dict(_IX_SHARED, eps0=0.045),
     ),
     PrintedRun(
@@ -370,7 +424,7 @@ _IX = (
         "thesis_2dof_vertical",
         "IJ",
         "zero",
-        {TRACK: (1.7921, 1.5310), VEL: (0.0452, 0.0410)},
+        {TRACK: ("1.7921", "1.5310"), VEL: ("0.0452", "0.0410")},
         dict(_IX_SHARED),
     ),
     PrintedRun(
@@ -380,7 +434,7 @@ _IX = (
         "thesis_2dof_vertical",
         "IJ",
         "zero",
-        {TRACK: (0.3201, 0.5001), VEL: (0.0034, 0.0082)},
+        {TRACK: ("0.3201", "0.5001"), VEL: ("0.0034", "0.0082")},
         {"K2": [5.0, 1.0]},
     ),
     PrintedRun(
@@ -390,7 +444,7 @@ _IX = (
         "thesis_2dof_vertical",
         "IJ",
         "zero",
-        {TRACK: (0.1825, 0.2598), VEL: (0.0032, 0.0073)},
+        {TRACK: ("0.1825", "0.2598"), VEL: ("0.0032", "0.0073")},
         dict(_IX_SHARED),
     ),
     PrintedRun(
@@ -400,7 +454,7 @@ _IX = (
         "thesis_2dof_vertical",
         "IJ",
         "zero",
-        {TRACK: (0.4253, 0.6528), VEL: (0.0049, 0.0123)},
+        {TRACK: ("0.4253", "0.6528"), VEL: ("0.0049", "0.0123")},
         dict(_IX_SHARED),
     ),
     PrintedRun(
@@ -410,7 +464,17 @@ _IX = (
         "thesis_2dof_vertical",
         "IJ",
         "zero",
-        {TRACK: (0.1320, 0.2139), VEL: (0.0092, 0.0132)},
+        {TRACK: ("0.1320", "0.2139"), VEL: ("0.0092", "0.0132")},
+        dict(_IX_SHARED),
+    ),
+    PrintedRun(
+        "bounded_printed",
+        "proposed bounded form (Section 3.2.3), 3.39–3.40 with 5.15's W as printed",
+        "bounded_printed",
+        "thesis_2dof_vertical",
+        "IJ",
+        "zero",
+        {TRACK: ("0.1320", "0.2139"), VEL: ("0.0092", "0.0132")},
         dict(_IX_SHARED),
     ),
 )
@@ -477,7 +541,7 @@ TABLES: dict[str, TableSpec] = {
         "VI",
         "Maximum errors for proposed case (tracking error based sliding observer)",
         "5.6",
-        "2138–2146",
+        "2138–2148",
         _VI,
         _VI_CLAIMS,
         "... one can take the improved performance in comparison to [10].",
@@ -486,7 +550,7 @@ TABLES: dict[str, TableSpec] = {
         "VII",
         "Maximum errors for Canudas case [8] and proposed case",
         "5.7",
-        "2203–2211",
+        "2203–2212",
         _VII,
         _VII_CLAIMS,
         "The proposed case gives significant improvements with respect to various "
@@ -513,4 +577,186 @@ TABLES: dict[str, TableSpec] = {
         "... the tracking performance of model-based controller structure is better "
         "than that of [10].",
     ),
+}
+
+
+# ----------------------------------------------------------------------------- unprinted settings
+@dataclass(frozen=True)
+class Unprinted:
+    """A setting a table depends on that the thesis does not print, or prints ambiguously.
+
+    The reproduction's main columns use the ``default`` reading (printed values wherever the
+    thesis prints one); ``thesis-ctl reproduce --bands`` runs every combination of a table's
+    grids and reports, per cell, the band [min, max] of the measured number.
+
+    Attributes
+    ----------
+    name
+        Short name; settings of the same name in two tables are one reading (e.g. Tables III
+        and IV share the payload mass).
+    reason
+        Why it is unprinted or ambiguous (with thesis lines) and why these values.
+    target
+        What a value changes: ``"gains"`` (a dict of gains, applied to the laws that have
+        them), ``"gains_by_signal"`` (signal letters → gains), ``"theta0"``, ``"payload"``
+        (plant payload mass in kg at the ``payload`` link).
+    grid
+        (label, value) pairs; the value ``None`` is the default reading (no override).
+    laws
+        The law ids it applies to.
+    """
+
+    name: str
+    reason: str
+    target: str
+    grid: tuple[tuple[str, Any], ...]
+    laws: tuple[str, ...]
+
+    def applies(self, law: str) -> bool:
+        return law in self.laws
+
+    @property
+    def default(self) -> str:
+        """Label of the default reading."""
+        return next(label for label, v in self.grid if v is None)
+
+
+_II_LAWS = ("whitcomb", "accel", "accel_printed")
+_BERGHUIS_GROUP = (
+    "berghuis",
+    "compensator1",
+    "compensator2",
+    "compensator3",
+    "bounded",
+    "bounded_printed",
+)
+_III_IV_LAWS = _BERGHUIS_GROUP
+_MP = Unprinted(
+    "m_p",
+    "The payload mass of the simulations is not printed (section 5.3, lines 1780–1782; eq. 5.5, "
+    "lines 1426–1441, gives the arm with m_p as a symbol); 0.5 kg is our reading (eq. 5.6 is "
+    "5.5 with m_p = 0.5, errata A3); ½× and 2× bracket it.",
+    "payload",
+    (("0.5 kg (default)", None), ("0.25 kg", 0.25), ("1.0 kg", 1.0)),
+    _III_IV_LAWS,
+)
+_TH0 = Unprinted(
+    "θ̂(0)",
+    "Sections 5.3–5.4 print no initial estimate (Table II, line 1539, prints two: 0 and ½θ*); "
+    "we use θ̂(0) = 0 and try ½θ*.",
+    "theta0",
+    (("0 (default)", None), ("½θ*", "half")),
+    _III_IV_LAWS,
+)
+_IX_KG = Unprinted(
+    "k_g",
+    "Table IX (lines 2361–2376) prints no adaptation gain; 10⁴ is ours (errata C6); a decade "
+    "either side.",
+    "gains",
+    (("10⁴ (default)", None), ("10³", {"kg": 1.0e3}), ("10⁵", {"kg": 1.0e5})),
+    ("whitcomb", "accel", "accel_printed", *_BERGHUIS_GROUP),
+)
+
+_LAM1 = Unprinted(
+    "Λ1",
+    "Section 5.5 prints both Λ1 = diag[0.1, 0.1] and λ1 = 0.001, which the analysis "
+    "(Λ1 = λ1 I) makes one number (errata C4); we take 0.1 and try 0.001.",
+    "gains",
+    (("0.1 (default)", None), ("0.001", {"Lam1": 0.001})),
+    ("canudas_adaptive", "observer_uncertainty", "observer_tracking"),
+)
+
+#: table id → its unprinted or ambiguous settings (``thesis-ctl reproduce --bands``).
+UNPRINTED: dict[str, tuple[Unprinted, ...]] = {
+    "II": (
+        Unprinted(
+            "k_g",
+            "Section 5.2 prints ε₀, K1, K2, K3 (lines 1536–1538) but no adaptation gain; 1000 "
+            "is ours (errata C6); a decade either side.",
+            "gains",
+            (("1000 (default)", None), ("100", {"kg": 100.0}), ("10⁴", {"kg": 1.0e4})),
+            _II_LAWS,
+        ),
+        Unprinted(
+            "setting ↔ signal",
+            "Two gain settings are printed (lines 1537–1538) without saying which belongs to "
+            "which signal; we read the first for A–C and the second for D–F, and try the "
+            "swap.",
+            "gains_by_signal",
+            (
+                ("1st → A–C, 2nd → D–F (default)", None),
+                (
+                    "2nd → A–C, 1st → D–F",
+                    {
+                        "ABC": {**_II_SETTINGS["exponential"][1], **_II_SETTINGS["exponential"][2]},
+                        "DEF": {**_II_SETTINGS["cosine"][1], **_II_SETTINGS["cosine"][2]},
+                    },
+                ),
+            ),
+            _II_LAWS,
+        ),
+    ),
+    "III": (_MP, _TH0),
+    "IV": (
+        _MP,
+        _TH0,
+        Unprinted(
+            "δ",
+            "The boundary layer of our adaptive-bounding reading of `bounded` (errata C11) is "
+            "ours, not the thesis's; 0.05 is the default, 0.01 and 0.2 bracket it.",
+            "gains",
+            (
+                ("0.05 (default)", None),
+                ("0.01", {"boundary_layer": 0.01}),
+                ("0.2", {"boundary_layer": 0.2}),
+            ),
+            ("bounded",),
+        ),
+    ),
+    "V": (_LAM1,),
+    "VI": (_LAM1,),
+    "VII": (),
+    "VIII": (),
+    "IX": (
+        _IX_KG,
+        Unprinted(
+            'λ₀ ("ε₀ = 0.045")',
+            'Table IX prints "ε₀ = 0.045" in the set-value column of the Whitcomb row and '
+            "again of the Berghuis row (lines 2367, 2369); Berghuis's law has no ε₀. We keep "
+            "λ₀ = 0.5 (the value section 5.3 prints for the proposed cases, lines 1796–1804) "
+            "for the Berghuis group, and try λ₀ = 0.045.",
+            "gains",
+            (("0.5 (default)", None), ("0.045", {"lambda0": 0.045})),
+            _BERGHUIS_GROUP,
+        ),
+        Unprinted(
+            "K3",
+            "Table IX prints no K3 for the law of section 3.2.1; 0.001 is ours (the smallest of "
+            "Table II's first setting, line 1537); we try 0.06, that setting's largest.",
+            "gains",
+            (("0.001 (default)", None), ("0.06", {"K3": [0.06, 0.06]})),
+            ("accel", "accel_printed"),
+        ),
+        Unprinted(
+            "λ₀₁",
+            "Table IX prints no λ₀₁ for case 1; 1.0 is Table III's (line 1796); we try 0.5, "
+            "Table III's case-2 value (line 1800).",
+            "gains",
+            (("1.0 (default)", None), ("0.5", {"lambda01": 0.5})),
+            ("compensator1",),
+        ),
+    ),
+}
+
+#: settings the thesis does not print that the bands do not vary (each with the reason).
+NOT_VARIED: dict[str, str] = {
+    "observer start x̂1(0), x̂2(0) (Tables V–VIII)": "The thesis states x̂1(0) = x1(0) "
+    "(section 4.2.1, line 1034) and prints no x̂2(0); we start x̂2 at ṙ(0). The printed "
+    "93–145 % position-observation errors of Tables V–VI (lines 2118, 2145) cannot come from "
+    "that start (x̃1(0) = 0); they are of the order of the 100 % that x̂1(0) = 0 would give "
+    "(r(0) = max|r| for signals I and J, eq. 5.10, lines 1494–1496). The laws have no option "
+    "for another start yet, so the bands do not vary it.",
+    "simulation length (every table)": "Not printed; :data:`thesis_ctl.reproduce.DURATION` "
+    "states ours. The maxima are taken over the whole run, so a longer run can only raise "
+    "them; not varied, to keep --bands affordable.",
 }

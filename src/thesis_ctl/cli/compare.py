@@ -84,6 +84,7 @@ def cmd_reproduce(args) -> int:
         progress=sys.stderr.isatty(),
         duration_scale=args.duration_scale,
         studies=not args.tables_only,
+        bands=args.bands,
         **kwargs,
     )
     wall = time.perf_counter() - t0
@@ -274,6 +275,14 @@ def add_parsers(sub) -> None:
         "--tables-only",
         action="store_true",
         help="skip the velocity-noise and payload studies (run by default)",
+    )
+    p.add_argument(
+        "--bands",
+        action="store_true",
+        help="also run every reading of each table's unprinted settings (k_g, payload mass, "
+        "which printed setting goes with which signal, ...) and report per cell the band "
+        "[min, max], whether the printed number lies in it and the closest reading "
+        "(several minutes more)",
     )
     p.set_defaults(func=cmd_reproduce)
 
