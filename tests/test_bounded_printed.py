@@ -10,7 +10,7 @@ from thesis_ctl.loading import load_robot
 
 
 def _printed_w(rd, rdd, v_lam_norm):
-    """Eq. 5.15 typed from the thesis (lines 1952–1954), independently of the law's code."""
+    """Eq. 5.15 typed from the thesis (line 1950), independently of the law's code."""
     return np.array(
         [
             [rdd[0], rdd[1], 0.0, rd[0], rd[1], 0.0, 0.0],

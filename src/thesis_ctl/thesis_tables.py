@@ -659,7 +659,8 @@ _IX_KG = Unprinted(
 
 _LAM1 = Unprinted(
     "Λ1",
-    "Section 5.5 prints both Λ1 = diag[0.1, 0.1] and λ1 = 0.001, which the analysis "
+    "Sections 5.5–5.6 print both Λ1 = diag[0.1, 0.1] and λ1 = 0.001 (lines 2015, 2019, 2130, "
+    "2134), which the analysis "
     "(Λ1 = λ1 I) makes one number (errata C4); we take 0.1 and try 0.001.",
     "gains",
     (("0.1 (default)", None), ("0.001", {"Lam1": 0.001})),
@@ -723,7 +724,7 @@ UNPRINTED: dict[str, tuple[Unprinted, ...]] = {
             'λ₀ ("ε₀ = 0.045")',
             'Table IX prints "ε₀ = 0.045" in the set-value column of the Whitcomb row and '
             "again of the Berghuis row (lines 2367, 2369); Berghuis's law has no ε₀. We keep "
-            "λ₀ = 0.5 (the value section 5.3 prints for the proposed cases, lines 1796–1804) "
+            "λ₀ = 0.5 (the value section 5.3 prints for the proposed cases, lines 1794–1802) "
             "for the Berghuis group, and try λ₀ = 0.045.",
             "gains",
             (("0.5 (default)", None), ("0.045", {"lambda0": 0.045})),
@@ -739,8 +740,8 @@ UNPRINTED: dict[str, tuple[Unprinted, ...]] = {
         ),
         Unprinted(
             "λ₀₁",
-            "Table IX prints no λ₀₁ for case 1; 1.0 is Table III's (line 1796); we try 0.5, "
-            "Table III's case-2 value (line 1800).",
+            "Table IX prints no λ₀₁ for case 1; 1.0 is Table III's (line 1794); we try 0.5, "
+            "Table III's case-2 value (line 1798).",
             "gains",
             (("1.0 (default)", None), ("0.5", {"lambda01": 0.5})),
             ("compensator1",),
