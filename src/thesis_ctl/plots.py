@@ -13,14 +13,20 @@ from __future__ import annotations
 
 import io
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from thesis_ctl.result import SimulationResult, atomic_write_bytes
 
-__all__ = ["overlay_figure", "save_result_figures"]
+__all__ = [
+    "comparison_figure",
+    "line_styles",
+    "log_floor_figure",
+    "overlay_figure",
+    "save_result_figures",
+]
 
 
 def _plt():
@@ -177,3 +183,144 @@ def overlay_figure(
             plt_fig.axes[i].plot(res.t[: len(y)], y[:, i], lw=1.0, label=label)
     plt_fig.axes[0].legend(fontsize=7, ncol=min(len(ys), 4), loc="upper right")
     return _save(plt_fig, Path(path))
+
+
+_LINESTYLES = ("-", "--", "-.", ":")
+_MARKERS = ("o", "s", "^", "v", "D", "x")
+
+
+def line_styles(n: int) -> list[dict]:
+    """``n`` distinct plot styles: colour i mod 10 (tab10), line style i mod 4, marker i mod 6,
+    so no two of the first 20 series share a (colour, line style) pair."""
+    plt = _plt()
+    colours = plt.get_cmap("tab10").colors
+    return [
+        {
+            "color": colours[i % 10],
+            "linestyle": _LINESTYLES[i % len(_LINESTYLES)],
+            "marker": _MARKERS[i % len(_MARKERS)],
+        }
+        for i in range(n)
+    ]
+
+
+def _quantity(res: SimulationResult, quantity: str) -> np.ndarray | None:
+    if quantity == "e_pct":
+        return _pct(res.e, res.r)
+    if quantity == "ed":
+        return res.ed
+    if quantity == "x2_tilde" and res.has_state("x2_hat"):
+        return res.state("x2_hat") - res.v
+    return None
+
+
+def comparison_figure(
+    results: Mapping[str, SimulationResult],
+    path: str | os.PathLike,
+    *,
+    quantity: str = "e_pct",
+    separate: Sequence[str] = (),
+    separate_title: str = "literal variants (own scale)",
+) -> Path:
+    """Overlay runs per joint, with the legend below the plots (never over them).
+
+    ``separate`` names runs (keys of ``results``) drawn in a second column with their own
+    y axis — e.g. a printed variant that diverges and would flatten the comparison.
+    ``quantity``: ``"e_pct"``, ``"ed"`` or ``"x2_tilde"``.
+    """
+    ys = {k: y for k, r in results.items() if (y := _quantity(r, quantity)) is not None}
+    if not ys:
+        raise ValueError(f"no run has the quantity {quantity!r}")
+    titles = {
+        "e_pct": ("Tracking error as percent of max. input", "e (%)"),
+        "ed": ("Velocity error", "ė (rad/s)"),
+        "x2_tilde": ("Velocity observation error", "x̃2 (rad/s)"),
+    }
+    title, ylabel = titles[quantity]
+    side = [k for k in ys if k in set(separate)]
+    main = [k for k in ys if k not in set(separate)]
+    cols = 2 if side and main else 1
+    n = next(iter(ys.values())).shape[1]
+    plt = _plt()
+    fig, axes = plt.subplots(
+        n, cols, figsize=(5.5 * cols + 1.5, 1.9 * n + 0.6), sharex=True, squeeze=False
+    )
+    styles = dict(zip(ys, line_styles(len(ys)), strict=True))
+    groups = [main, side] if cols == 2 else [main or side]
+    for c, keys in enumerate(groups):
+        for i in range(n):
+            ax = axes[i, c]
+            for k in keys:
+                y, r = ys[k], results[k]
+                st = dict(styles[k], marker=None)
+                ax.plot(r.t[: len(y)], y[:, i], lw=1.0, label=k, **st)
+            ax.grid(True, alpha=0.3)
+            ax.axhline(0.0, color="k", lw=0.5)
+            if c == 0:
+                ax.set_ylabel(f"joint {i + 1}\n{ylabel}")
+        axes[-1, c].set_xlabel("t (s)")
+        if cols == 2:
+            axes[0, c].set_title("compared laws" if c == 0 else separate_title, fontsize=9)
+    handles, labels = [], []
+    for ax in axes[0]:
+        h, lab = ax.get_legend_handles_labels()
+        handles += h
+        labels += lab
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.legend(
+        handles,
+        labels,
+        loc="upper center",
+        bbox_to_anchor=(0.5, 0.0),
+        ncol=2 if len(labels) > 3 else len(labels),
+        fontsize=7,
+        frameon=False,
+    )
+    return _save(fig, Path(path))
+
+
+def log_floor_figure(
+    series: Mapping[str, tuple[Sequence[float], Sequence[float]]],
+    path: str | os.PathLike,
+    *,
+    floor: float,
+    xlabel: str,
+    ylabel: str,
+    title: str,
+) -> Path:
+    """Several (x, y) series on a log y axis whose bottom is ``floor``: points below it are
+    drawn on the floor with an open downward triangle and the legend says "(below floor)"
+    — they are not hidden. Each series has its own colour, line style and marker."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8.5, 4.2))
+    styles = line_styles(len(series))
+    clipped_any = False
+    for (label, (xs, ys)), st in zip(series.items(), styles, strict=True):
+        x = np.asarray(xs, dtype=float)
+        y = np.asarray(ys, dtype=float)
+        low = y < floor
+        shown = np.where(low, floor, y)
+        name = label + (
+            " (below floor)" if low.all() else " (partly below floor)" if low.any() else ""
+        )
+        ax.plot(x, shown, lw=1.0, ms=4, label=name, **st)
+        if low.any():
+            clipped_any = True
+            ax.plot(x[low], shown[low], "v", ms=8, mfc="none", color=st["color"])
+    ax.set_yscale("log")
+    ax.set_ylim(bottom=floor * 0.7)
+    if clipped_any:
+        ax.axhline(floor, color="k", lw=0.6, ls=":")
+        ax.annotate(
+            f"▽ = below {floor:g}, drawn at the floor",
+            xy=(0.01, 0.02),
+            xycoords="axes fraction",
+            fontsize=7,
+        )
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3, which="both")
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=6, ncol=1, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    return _save(fig, Path(path))

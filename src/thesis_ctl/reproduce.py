@@ -109,9 +109,10 @@ NOTES = {
     "alike, and it dominates our tracking errors. The estimated payload (figure) need not "
     "approach m_p: in this parameterization m_p is not identifiable (crosscheck: rank 4 of 5); "
     "the payload study below estimates it where it is.",
-    "IV": "The bounded form as printed applies norms to matrices multiplying vectors; the "
-    "implemented law is the reading consistent with A3 (adaptive bounds per joint, errata "
-    "C11), so it is not the printed law. Berghuis (Table III) is the comparison.",
+    "IV": "`bounded` is the adaptive-bounding reading consistent with A3 (bounds per joint, "
+    "errata C11), not the printed law; `bounded_printed` is the print taken literally (5.15's "
+    "W, 7 estimates, θ̂' = −k_g WᵀS, errata C11b), shown beside it with the same printed "
+    "numbers. Berghuis (Table III) is the comparison.",
     "V": "The sliding-observer adaptive laws need a small step with the printed gains (at 1 ms "
     "they diverge, errata C14) and chatter at the step scale, so their maxima change with dt "
     "(step-size column). The printed position-observation errors (93–108 % of the input) mean "
@@ -133,7 +134,8 @@ NOTES = {
     "gains (K1 = diag[10, 5] against gravity torques of order 80 N·m) the errors are set by "
     "how fast θ̂ learns gravity; `accel` equals Whitcomb (K3 not printed: 0.001) and "
     "`accel_printed` never adapts from θ̂(0) = 0; case 2's V̇ is indefinite with K2 = diag[5, "
-    "1] (errata C9, C12).",
+    "1] (errata C9, C12). `bounded_printed` (errata C11b) has no gravity column in 5.15's W, "
+    "so on this vertical arm only the PD terms and the adaptation of M and C entries act.",
 }
 
 
@@ -873,11 +875,12 @@ def _band_section(t: str, res: TableResult, rows: list[dict]) -> list[str]:
 
 
 def _figures(t: str, res: TableResult, out: Path) -> list[str]:
-    from thesis_ctl.plots import overlay_figure
+    from thesis_ctl.plots import comparison_figure
     from thesis_ctl.result import SimulationResult
 
     fig_dir = out / "figures"
     groups: dict[str, dict[str, SimulationResult]] = {}
+    literal = {f"{r.label} ({r.law})" for r in res.spec.runs if r.law.endswith("_printed")}
     for run in res.spec.runs:
         oc = res.coarse.get(run.key)
         if oc is None or oc.result_path is None:
@@ -895,7 +898,13 @@ def _figures(t: str, res: TableResult, out: Path) -> list[str]:
         for qty in quantities:
             path = fig_dir / f"{tag}-{qty}.png"
             try:
-                overlay_figure(runs, path, quantity=qty)
+                comparison_figure(
+                    runs,
+                    path,
+                    quantity=qty,
+                    separate=[k for k in runs if k in literal],
+                    separate_title="printed variants (own scale)",
+                )
             except ValueError:
                 continue
             lines.append(f"![{tag} {qty}](figures/{path.name})")

@@ -275,28 +275,29 @@ def report_sections(res: StudyResults, out: Path) -> list[str]:
 
 def _noise_figure(res: StudyResults, path: Path):
     from thesis_ctl.controllers import get
-    from thesis_ctl.plots import _plt, _save
+    from thesis_ctl.plots import log_floor_figure
 
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(7.5, 4.0))
+    series = {}
     for law in res.laws:
         xs, ys = [], []
         for s in NOISE_LEVELS:
             o = res.noise.get((law, _condition_name(sigma=s)))
             if o is not None and o.status == "ok" and o.metrics:
                 xs.append(s)
-                ys.append(max(1e-2, max(o.metrics["tracking_error_pct"])))
+                ys.append(max(o.metrics["tracking_error_pct"]))
         if xs:
-            style = "--" if get(law).measures == ("q",) else "-"
-            ax.plot(xs, ys, style, marker="o", lw=1.0, ms=3, label=law)
-    ax.set_xlabel("velocity noise σ (rad/s)")
-    ax.set_ylabel("max tracking error (% of max input)")
-    ax.set_yscale("log")
-    ax.set_ylim(bottom=1e-2)  # exactly tracking cases (rounding-level errors) sit on the axis
-    ax.grid(True, alpha=0.3, which="both")
-    ax.legend(fontsize=6, ncol=3)
-    ax.set_title("Tracking error vs velocity noise (dashed: laws that measure q only)", fontsize=10)
-    return _save(fig, path)
+            series[law + (" (q only)" if get(law).measures == ("q",) else "")] = (xs, ys)
+    if not series:
+        return None
+    # exactly tracking laws (rounding-level errors, ~1e-9 %) sit below the floor: marked
+    return log_floor_figure(
+        series,
+        path,
+        floor=1e-2,
+        xlabel="velocity noise σ (rad/s)",
+        ylabel="max tracking error (% of max input)",
+        title="Tracking error vs velocity noise",
+    )
 
 
 def _payload_figure(runs, path: Path):
