@@ -13,7 +13,19 @@ show the numbers are converged in the step size), in parallel worker processes, 
 * ``DIR/runs/*.npz`` — every result, loadable with ``SimulationResult.load``.
 
 The thesis prints neither the simulation length nor the step size; the choices are in
-:data:`DURATION` and :data:`DT` and are stated in the report.
+:data:`DURATION` and :data:`DT` and are stated in the report. The printed cells appear with the
+digits the thesis prints (strings transcribed in :mod:`thesis_ctl.thesis_tables`).
+
+With ``--bands`` (``bands=True``) every combination of each table's unprinted or ambiguous
+settings (:data:`thesis_ctl.thesis_tables.UNPRINTED`: k_g, the reading of "ε₀ = 0.045", K3,
+λ₀₁, payload mass, θ̂(0), which printed setting goes with which signal, …) is run too; each
+cell then reports the band [min, max] over those readings, whether the printed number lies in
+it and the closest reading (fitted, not printed), and each claim whether some reading supports
+it. The main columns stay at the default reading.
+
+A run that does not finish cleanly is either an expected divergence
+(:data:`EXPECTED_DIVERGENCES`: the printed law diverges, documented in the errata) or a
+failure; ``thesis-ctl reproduce`` exits 3 only for failures (:func:`run_problems`).
 """
 
 from __future__ import annotations
@@ -249,6 +261,11 @@ def _problem(t: str, key: str, step: str, o: RunOutcome, why: str | None) -> dic
         "cause": (o.error or "").splitlines()[0] if o.error else div.get("cause", o.status),
         "expected": why,
     }
+
+
+def _cell(text: str) -> str:
+    """``text`` safe inside a Markdown table cell (causes may contain "|q|")."""
+    return text.replace("|", "\\|")
 
 
 def _reading_text(reading: Reading) -> str:
@@ -829,8 +846,8 @@ def _problems_section(expected: list[dict], failures: list[dict]) -> list[str]:
     for p in expected + failures:
         at = f"{p['t']:.4g}" if p["t"] is not None else "—"
         lines.append(
-            f"| {p['table']} | `{p['run']}` | {p['step']} | {p['status']} | {at} | "
-            f"{p['cause']} | {('yes: ' + p['expected']) if p['expected'] else '**no**'} |"
+            f"| {p['table']} | `{p['run']}` | {_cell(p['step'])} | {p['status']} | {at} | "
+            f"{_cell(p['cause'])} | {('yes: ' + p['expected']) if p['expected'] else '**no**'} |"
         )
     lines.append("")
     return lines
