@@ -206,11 +206,11 @@ def line_styles(n: int) -> list[dict]:
 
 def _quantity(res: SimulationResult, quantity: str) -> np.ndarray | None:
     if quantity == "e_pct":
-        return _pct(res.e, res.r)
+        return res.e_pct
     if quantity == "ed":
         return res.ed
-    if quantity == "x2_tilde" and res.has_state("x2_hat"):
-        return res.state("x2_hat") - res.v
+    if quantity == "x2_tilde":
+        return res.x2_tilde
     return None
 
 

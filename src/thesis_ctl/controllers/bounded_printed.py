@@ -14,35 +14,9 @@ from numpy.linalg import norm
 
 from thesis_ctl.controllers.adaptive import generic_pd
 from thesis_ctl.controllers.base import Controller, Gain
-from thesis_ctl.controllers.defaults import register_printed_gains
 from thesis_ctl.robot import Robot
 
-__all__ = ["PRINTED_GAINS", "BoundedPrinted", "printed_regressor"]
-
-#: Printed gains ((law id, arm) → gains), as for ``bounded`` (section 5.4, Table IV; section
-#: 5.9, Table IX).
-PRINTED_GAINS: dict[tuple[str, str], dict[str, Any]] = {
-    # Section 5.4, line 1964: "λ0 = 0.5, K1 = 75I, K2 = 40I, kg = 12, σn = 5000 I"
-    # (M_M = 20, C_M = 5 are printed too; the literal law has no use for them).
-    ("bounded_printed", "thesis_2dof_payload"): {
-        "lambda0": 0.5,
-        "K1": 75.0,
-        "K2": 40.0,
-        "kg": 12.0,
-        "sigma": 5000.0,
-    },
-    # Section 5.9, Table IX (lines 2361–2376): "K1 = diag[10, 5], K2 = diag[5, 1], σn = 9000";
-    # λ0 = 0.5 as the Berghuis group (errata C6); kg is not printed (10⁴, as `bounded`).
-    ("bounded_printed", "thesis_2dof_vertical"): {
-        "lambda0": 0.5,
-        "K1": [10.0, 5.0],
-        "K2": [5.0, 1.0],
-        "kg": 1.0e4,  # not printed
-        "sigma": 9000.0,
-    },
-}
-register_printed_gains(PRINTED_GAINS)
-
+__all__ = ["BoundedPrinted", "printed_regressor"]
 
 def _vec(x: Any) -> np.ndarray:
     """A diagonal gain as a vector (gains may be stored as diagonal matrices or as vectors)."""
@@ -107,9 +81,10 @@ class BoundedPrinted(Controller):
     q̇ = 0, so its C entries are 0: the "true parameters" of 5.15 are not constants.
 
     Measures q and q̇. Gains: lambda0, K1, K2, sigma (diagonal), kg ("param", p×p diagonal).
-    Printed defaults: 2-DOF payload arm (Table IV, line 1964) λ₀ = 0.5, K1 = 75 I,
-    K2 = 40 I, k_g = 12, σ_n = 5000 I; 2-DOF vertical arm (Table IX) K1 = diag[10, 5],
-    K2 = diag[5, 1], σ_n = 9000, λ₀ = 0.5, k_g = 10⁴ (not printed). Generic arms: ``generic_pd``'s
+    Printed defaults (:data:`thesis_ctl.controllers.defaults.PRINTED_GAINS`): 2-DOF payload arm
+    (Table IV, line 1964) λ₀ = 0.5, K1 = 75 I, K2 = 40 I, k_g = 12, σ_n = 5000 I; 2-DOF vertical
+    arm (Table IX) K1 = diag[10, 5], K2 = diag[5, 1], σ_n = 9000, λ₀ = 0.5, k_g = 10⁴ (not
+    printed). Generic arms: ``generic_pd``'s
     K1, K2, λ₀ = 0.5, σ = K₂, k_g = 1.
     """
 

@@ -175,6 +175,22 @@ PRINTED_GAINS: dict[tuple[str, str], dict[str, Any]] = {
         "G_M": 100.0,  # not printed: ‖g(q)‖ ≤ 9.81·√(9.24² + 1.13²) = 91.3 on this arm
         "boundary_layer": 0.05,  # not printed
     },
+    # The bounded form as printed (`bounded_printed`, errata C11b): Table IV's settings (line
+    # 1964; M_M and C_M have no role in the literal law) and Table IX's, as `bounded`.
+    ("bounded_printed", "thesis_2dof_payload"): {
+        "lambda0": 0.5,
+        "K1": 75.0,
+        "K2": 40.0,
+        "kg": 12.0,
+        "sigma": 5000.0,
+    },
+    ("bounded_printed", "thesis_2dof_vertical"): {
+        "lambda0": 0.5,
+        "K1": [10.0, 5.0],
+        "K2": [5.0, 1.0],
+        "kg": 1.0e4,  # not printed
+        "sigma": 9000.0,
+    },
     # ---------------------------------------------------------------- proposed observer laws
     # Section 5.5, Table V: "Λ1 = Λ2 = diag[0.1, 0.1]; Γ1 = diag[0.001, 0.001]; Γ2 = diag[10, 10];
     # K2 = diag[200, 200]; Γ⁻¹ = 17 I9; σ01 = 1, σ11 = 8, σ12 = 8; Λ = diag[10, 1]; λ1 = 0.001".
