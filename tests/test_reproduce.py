@@ -5,6 +5,8 @@ from __future__ import annotations
 import csv
 import json
 
+import pytest
+
 from thesis_ctl.cli import main
 from thesis_ctl.controllers import REGISTRY
 from thesis_ctl.experiments import RunOutcome, RunSpec, run_many, run_one
