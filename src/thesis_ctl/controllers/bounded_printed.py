@@ -18,6 +18,7 @@ from thesis_ctl.robot import Robot
 
 __all__ = ["BoundedPrinted", "printed_regressor"]
 
+
 def _vec(x: Any) -> np.ndarray:
     """A diagonal gain as a vector (gains may be stored as diagonal matrices or as vectors)."""
     a = np.asarray(x, dtype=float)
