@@ -7,6 +7,10 @@ The stacked state is x = [q, v, z] (plant position, velocity, controller state).
 2. ``tau, zdot = law.calc(t, z, meas, ref)``;
 3. q̈ = ABA(plant, q, v, τ + τ_d(t)).
 
+A plant with joint damping or Coulomb friction (URDF ``<dynamics>``) adds τ_f to step 3, with
+stiction, and is stepped by :mod:`thesis_ctl.plant`'s exponential integrator (``friction=False``:
+the ideal plant); ``torque_limits=True`` clips τ at the effort limits.
+
 Acceleration feedback (eq. 3.5) makes τ depend on the measured q̈. Such a law is affine in q̈,
 τ = τ₀ + T q̈ₘ with T = ``law.dtau_da(...)``, q̈ₘ = q̈ + n_a; with the plant M q̈ + h = τ + τ_d the
 loop is solved exactly, (M − T) q̈ = τ₀ + T n_a − h + τ_d, then the law is evaluated at the
@@ -36,6 +40,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from thesis_ctl import plant as _plant
 from thesis_ctl.controllers.base import Controller, Measurement
 from thesis_ctl.errors import ConfigError, SimulationDiverged
 from thesis_ctl.measurement import MeasurementModel
@@ -79,14 +84,16 @@ class DivergenceCheck:
     max_abs_v
         Bound on |q̇_i| where the model has no velocity limit.
     energy_tol
-        Relative tolerance of the passive-step energy check.
+        Rounding tolerance of the passive-step energy check, relative to the energy's scale
+        (it also allows the step's own integration error: see
+        :class:`thesis_ctl.plant.EnergyCheck`).
     """
 
     max_abs_q: float = 1e3
     max_abs_z: float = 1e8
     velocity_margin: float = 10.0
     max_abs_v: float = 1e3
-    energy_tol: float = 1e-6
+    energy_tol: float = 1e-12
 
 
 def _theta_hat0(
@@ -168,6 +175,8 @@ def simulate(
     record_every: int | None = None,
     rtol: float | None = None,
     atol: float | None = None,
+    friction: bool = True,
+    torque_limits: bool = False,
 ) -> SimulationResult:
     """Simulate ``controller`` on ``plant`` tracking ``reference``.
 
@@ -208,6 +217,11 @@ def simulate(
         ``result.divergence`` its time and cause.
     method, record_every, rtol, atol
         Shorthands for the fields of ``integrator`` (they override it).
+    friction
+        Apply the plant's joint damping and Coulomb friction with stiction (URDF ``<dynamics>``;
+        default); False: the ideal rigid-body plant. See :mod:`thesis_ctl.plant`.
+    torque_limits
+        Clip τ at the URDF effort limits; ``meta["saturation"]`` records when and how much.
 
     Returns
     -------
@@ -233,6 +247,17 @@ def simulate(
     x, theta_star = _initial_state(plant, controller, reference, q0, v0, initial_error, theta0)
 
     sim = _Loop(plant, controller, reference, sensor, disturbance, check)
+    # --- plant hook (thesis_ctl.plant): friction, effort limits, energy check ---
+    plant_meta = _plant.attach(
+        sim,
+        plant,
+        controller,
+        friction=friction,
+        torque_limits=torque_limits,
+        method=opts.method,
+        rel_round=check.energy_tol,
+    )
+    # --- end plant hook ---
     every = int(opts.record_every)
     n_rec = n_steps // every + (1 if n_steps % every else 0) + 1
     rec = _Recorder(
@@ -258,6 +283,7 @@ def simulate(
         "theta0": theta0 if isinstance(theta0, str) else "array",
         "measurement": measurement.to_dict(),
         "payload_change": None if payload_change is None else payload_change.__dict__,
+        "plant": plant_meta,  # plant hook
     }
     report = _progress(progress)
     try:
@@ -275,6 +301,7 @@ def simulate(
                 t_f, x_f, f"numerical fault ({type(exc).__name__}: {exc}) after this sample"
             ) from exc
     except SimulationDiverged as exc:
+        _record_saturation(sim, meta)  # plant hook
         meta["wall_time"] = time.perf_counter() - t_wall
         exc.result = rec.result(controller, meta, theta_star, Divergence(exc.t, exc.cause))
         if raise_on_divergence:
@@ -282,8 +309,14 @@ def simulate(
         return exc.result
     finally:
         report(None)
+    _record_saturation(sim, meta)  # plant hook
     meta["wall_time"] = time.perf_counter() - t_wall
     return rec.result(controller, meta, theta_star)
+
+
+def _record_saturation(sim, meta) -> None:  # plant hook
+    if sim.saturation is not None:
+        meta["saturation"] = sim.saturation.summary()
 
 
 _NUMERIC_FAULTS = (np.linalg.LinAlgError, FloatingPointError, ZeroDivisionError, OverflowError)
@@ -391,6 +424,10 @@ class _Loop:
         self.ref_owned = isinstance(reference, Reference)
         self._t0 = self._t1 = math.nan
         self._r0 = self._r1 = None
+        # plant hook: set by thesis_ctl.plant.attach (which may also replace self.calc and
+        # self.plant_acceleration)
+        self.friction = None  # _plant.JointFriction when the plant has friction
+        self.saturation = None  # _plant.TorqueSaturation with torque_limits
 
     def set_plant(self, plant: Robot) -> None:
         self.plant, self.model, self.data = plant, plant.model, plant.data
@@ -458,7 +495,10 @@ class _Loop:
         if n_a is not None:
             rhs = rhs + T @ n_a
         try:
-            a = np.linalg.solve(M - T, rhs)
+            if self.friction is None:
+                a = np.linalg.solve(M - T, rhs)
+            else:  # plant hook
+                a = self.friction.solve(M - T, rhs, v)
         except np.linalg.LinAlgError:
             raise SimulationDiverged(
                 t,
@@ -494,14 +534,15 @@ class _Monitor:
         big = np.finfo(float).max
         self.bound = np.where(np.isnan(bound), big, np.minimum(bound, big))
         self.nx = len(bound)
+        self.energy_check = None  # plant hook: a thesis_ctl.plant.EnergyCheck
 
     def set_plant(self, plant: Robot) -> None:
         self.model, self.data = plant.model, plant.data
         self.check_M = self.check_M or not getattr(plant, "physical", False)
 
-    def verify(self, t: float, x: np.ndarray, passive_energy: float | None) -> None:
+    def verify(self, t: float, x: np.ndarray, passive: tuple | None) -> None:
         """Raise SimulationDiverged if x is out of bounds (called once per step);
-        ``passive_energy`` is E at the start of a step with no input power, else None."""
+        ``passive`` = (t0, h, k, x0, x_mid) of a step with no input power, else None."""
         if _count_nonzero(np.abs(x) <= self.bound) != self.nx:
             self._diagnose(t, x)
         if self.check_M:
@@ -513,15 +554,9 @@ class _Monitor:
                 raise SimulationDiverged(
                     t, x, "plant mass matrix M(q) not positive definite"
                 ) from None
-        if passive_energy is not None:
-            e_new = self.energy(x)
-            if e_new > passive_energy + self.check.energy_tol * (1.0 + abs(passive_energy)):
-                raise SimulationDiverged(
-                    t,
-                    x,
-                    f"energy grew from {passive_energy:.6g} to {e_new:.6g} J in a step with "
-                    "no input power",
-                )
+        if passive is not None and self.energy_check is not None:
+            # plant hook: the energy balance of the passive step (thesis_ctl.plant.EnergyCheck)
+            self.energy_check(passive[0], passive[1], passive[2], passive[3], x, passive[4])
 
     def _diagnose(self, t: float, x: np.ndarray) -> None:
         """The bound checks one by one, in order, raising on the first that fails."""
@@ -677,13 +712,15 @@ class _StageReferences:
 def _run_fixed(sim: _Loop, x, n_steps, dt, every, rec, method, payload_change, report):
     stage = sim.stage
     verify = sim.monitor.verify
-    energy = sim.monitor.energy
     add = rec.add
     refs = _StageReferences(sim, n_steps, dt).at
     nnz = _count_nonzero
     h2 = 0.5 * dt
     dt6 = dt / 6.0
     euler = method == "euler"
+    fric = sim.friction  # plant hook
+    if fric is not None:
+        fric.start(x[sim.n : sim.n2])
     t = 0.0
     pending = payload_change
     for k in range(n_steps):
@@ -697,16 +734,21 @@ def _run_fixed(sim: _Loop, x, n_steps, dt, every, rec, method, payload_change, r
             add(t, x, tau, a, meas, tau_d, r1)
         passive = None
         # a step with no input power (τ + τ_d ≡ 0 at every stage) must not gain energy
-        if euler:
+        if fric is not None:  # plant hook: friction's own step (thesis_ctl.plant)
+            x1, us, x_mid = fric.step(sim, t, x, k1, k, dt, (r2, r4), euler)
+            if not (nnz(u1) or any(nnz(u) for u in us)):
+                passive = (t, dt, k, x, x_mid)
+            x = fric.finish(sim.model, sim.data, x1)
+        elif euler:
             if not nnz(u1):
-                passive = energy(x)
+                passive = (t, dt, k, x, x)
             x = x + dt * k1
         else:
             k2, _, u2, _, _, _ = stage(t + h2, x + h2 * k1, k, r2)
             k3, _, u3, _, _, _ = stage(t + h2, x + h2 * k2, k, r2)
             k4, _, u4, _, _, _ = stage(t + dt, x + dt * k3, k, r4)
             if not (nnz(u1) or nnz(u2) or nnz(u3) or nnz(u4)):
-                passive = energy(x)
+                passive = (t, dt, k, x, x)
             x = x + dt6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         verify(t + dt, x, passive)
         if (k & 255) == 0:

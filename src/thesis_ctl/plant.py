@@ -1,0 +1,529 @@
+"""The plant beyond the rigid body: joint friction with stiction, effort limits, energy balance.
+
+Plant model (interfaces.md #2)::
+
+    M(q) q̈ + C(q, q̇) q̇ + g(q) = sat(τ) + τ_d + τ_f,
+    τ_f = −B q̇ − F_c s,   s_i = sgn(q̇_i) if q̇_i ≠ 0,   s_i ∈ [−1, 1] if q̇_i = 0 (stiction),
+
+with B = diag(b), F_c = diag(f_c) the URDF's ``<dynamics damping friction>`` (Pinocchio parses
+them into ``model.damping`` / ``model.friction``; its ABA ignores them) and ``sat`` the clip at
+the URDF effort limits when ``torque_limits=True`` (joints without a finite positive limit are
+not clipped).
+
+One fixed step h from t_k (:class:`JointFriction`):
+
+1. **Stick or slip** (at the step's first stage, with the law's torque at t_k). A joint with
+   f_c > 0 and q̇_i = 0 *exactly* is at rest. The friction torques λ_S that keep the resting set
+   S at rest solve M_FF q̈_F = τ̄_F, λ_S = M_SF q̈_F − τ̄_S (q̈_S = 0), where τ̄ = τ − h(q, q̇) −
+   B q̇ − F_c s over the moving set F. If |λ_i| ≤ f_c,i for every i ∈ S, S sticks; otherwise the
+   joint with the largest |λ_i| / f_c,i slips in the direction of its net torque (s_i = −sgn λ_i)
+   and the test is repeated on the others. During the step the stuck joints are held by the
+   constraint q̈_S = 0 (their q̇ stays exactly 0: no creep), the moving ones keep their s.
+2. **Exponential integrator with exact damping** (ETDRK4, Cox & Matthews 2002, in the φ-function
+   form of Hochbruck & Ostermann 2010). ẋ = A x + N(t, x) with A the linear part q̇ = v,
+   v̇ = −M(q_k)⁻¹ B v on the moving joints, frozen at the step's start, and N the rest (rigid body,
+   law, Coulomb, and the change of M(q)⁻¹B within the step, which is O(h) small). The φ-functions
+   of A are evaluated exactly in the modal basis of the symmetric-definite pencil (B, M_FF)
+   (Cholesky M_FF = L Lᵀ, eigenvectors of L⁻¹ B L⁻ᵀ), so damping of any stiffness is integrated
+   stably (dt·b·(M⁻¹)_ii ≈ 15 on xarm7 at 1 ms, far past explicit RK4's limit ≈ 2.8) and
+   exactly for its frozen part, a constant force gives the exact terminal velocity, and the
+   scheme stays 4th order in h (a first-order split of the damping would not). Method "euler"
+   becomes exponential Euler (ETD1). This is the role of MuJoCo's implicit integrators, which
+   solve (M + h B) systems — first order; here the damping flow is exact.
+3. **Stop events.** A moving joint with f_c > 0 whose velocity has changed sign over the step
+   stopped inside it: its q̇ is set to 0 by the M-orthogonal projection onto {q̇_Z = 0} (an
+   impulse on the stopping joints only; kinetic energy can only decrease) and it is at rest for
+   step 1 of the next step.
+
+Tolerances: breakaway and stop instants are resolved to one step h (events are not located
+inside a step); a joint at rest under |net torque| ≤ f_c stays at rest exactly (q̇ = 0 to the
+bit); the stop impulse is at most the change of momentum of one step.
+
+The energy check (:class:`EnergyCheck`) uses the same bookkeeping: over a step with no input
+power, E(t_k+1) − E(t_k) + ∫ (q̇ᵀ B q̇ + f_cᵀ (s∘q̇)) dt ≤ tolerance, the dissipation integral by
+Simpson's rule on the step's stages, the tolerance the step's own integration error (estimated by
+step doubling, only when the cheap test fails) plus rounding at the energy's magnitude.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from thesis_ctl.errors import ConfigError, SimulationDiverged
+
+__all__ = ["EnergyCheck", "JointFriction", "TorqueSaturation", "phi_functions"]
+
+_INV_FACT = [1.0 / math.factorial(j) for j in range(8)]
+
+
+def phi_functions(z: np.ndarray, kmax: int) -> np.ndarray:
+    """φ_0(z) … φ_kmax(z), elementwise: φ_0 = eᶻ, φ_{k+1}(z) = (φ_k(z) − 1/k!) / z.
+
+    Taylor series Σ_j zʲ / (j + k)! where |z| < 1 (no cancellation), the recursion elsewhere.
+    Returns an array of shape (kmax + 1, len(z)).
+    """
+    z = np.asarray(z, dtype=float).ravel()
+    out = np.empty((kmax + 1, z.size))
+    small = np.abs(z) < 1.0
+    zs = z[small]
+    for k in range(kmax + 1):
+        term = np.full(zs.shape, _INV_FACT[k])
+        acc = term.copy()
+        for j in range(1, 22):
+            term = term * zs / (j + k)
+            acc += term
+        out[k, small] = acc
+    zb = z[~small]
+    f = np.exp(zb)
+    out[0, ~small] = f
+    for k in range(kmax):
+        f = (f - _INV_FACT[k]) / zb
+        out[k + 1, ~small] = f
+    return out
+
+
+def _sym_crba(model, data, q) -> np.ndarray:
+    M = pin.crba(model, data, q)
+    return np.triu(M) + np.triu(M, 1).T
+
+
+class _Modes:
+    """φ_j(sA) for the frozen linear part A (q̇ = v, v̇ = −M_FF⁻¹ B_FF v on the free joints F)."""
+
+    def __init__(self, n: int, M: np.ndarray, b: np.ndarray, free: np.ndarray, h: float):
+        self.n = n
+        self.F = F = np.flatnonzero(free)
+        self.S = np.flatnonzero(~free)
+        if F.size:
+            L = np.linalg.cholesky(M[np.ix_(F, F)])
+            Linv = np.linalg.solve(L, np.eye(F.size))
+            lam, U = np.linalg.eigh(Linv @ (b[F][:, None] * Linv.T))
+            lam = np.maximum(lam, 0.0)
+            self.P = Linv.T @ U
+            self.Pinv = U.T @ L.T
+            self.mu = -lam
+        else:
+            self.P = self.Pinv = np.zeros((0, 0))
+            self.mu = np.zeros(0)
+        self.rho = float(lam.max()) if F.size else 0.0  # fastest damping rate, 1/s
+        self.h = h
+        self.ph = {h: phi_functions(h * self.mu, 4), 0.5 * h: phi_functions(0.5 * h * self.mu, 4)}
+
+    def apply(self, j: int, s: float, x: np.ndarray) -> np.ndarray:
+        """φ_j(sA) x for x = [q, v, z] (z and the held joints: multiplied by φ_j(0) = 1/j!)."""
+        n, F, S = self.n, self.F, self.S
+        ph = self.ph[s]
+        out = _INV_FACT[j] * x
+        xv = x[n : 2 * n]
+        if F.size:
+            w = self.Pinv @ xv[F]
+            out[F] += s * (self.P @ (ph[j + 1] * w))
+            out[n + F] = self.P @ (ph[j] * w)
+        if S.size:
+            out[S] += s * _INV_FACT[j + 1] * xv[S]
+        return out
+
+    def nonlinear(self, x: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """N = f − A x (its q part is exactly 0: q̇ = v is all linear)."""
+        n, F = self.n, self.F
+        N = f.copy()
+        N[:n] -= x[n : 2 * n]
+        if F.size:
+            N[n + F] -= self.P @ (self.mu * (self.Pinv @ x[n + F]))
+        return N
+
+
+class JointFriction:
+    """Viscous and Coulomb joint friction with stiction, and the plant step that integrates it.
+
+    Parameters
+    ----------
+    plant
+        The true arm; its :attr:`~thesis_ctl.robot.Robot.damping` and
+        :attr:`~thesis_ctl.robot.Robot.friction` (copied here, fixed for the run).
+
+    Notes
+    -----
+    See the module docstring for the model, the stick/slip rule, the integrator and the
+    tolerances. ``active`` is False for an arm without damping or friction (the thesis arms):
+    the simulator then keeps its plain RK4 path, bit for bit.
+    """
+
+    def __init__(self, plant: Any):
+        b = np.asarray(plant.damping, dtype=float)
+        fc = np.asarray(plant.friction, dtype=float)
+        for name, arr in (("damping", b), ("friction", fc)):
+            if not np.all(np.isfinite(arr)) or np.any(arr < 0):
+                bad = int(np.flatnonzero(~(np.isfinite(arr) & (arr >= 0)))[0])
+                raise ConfigError(
+                    f"{plant.name}: joint {plant.joint_names[bad]!r} has <dynamics {name}="
+                    f"{arr[bad]!r}>: must be finite and ≥ 0 (a negative value is an energy source)"
+                )
+        self.n = len(b)
+        self.b = b
+        self.fc = fc
+        self.coulomb = fc > 0
+        self.active = bool(np.any(b > 0) or np.any(self.coulomb))
+        self.s = np.zeros(self.n)  # sign of the Coulomb term of each moving joint, this step
+        self.fs = np.zeros(self.n)  # F_c s
+        self.stuck = np.zeros(self.n, dtype=bool)
+        self.pending = False
+        self.last = (self.s, self.fs, self.stuck)
+        self.rho = 0.0  # fastest damping rate of the last step's modes, 1/s
+        self.stops = 0  # stop events (diagnostics)
+        self.breakaways = 0
+
+    # ------------------------------------------------------------------ mode
+    def start(self, v: np.ndarray) -> None:
+        """Set the mode for a step starting at velocity v (resting joints decided at stage 1)."""
+        s = np.sign(v) * self.coulomb
+        self.s = s
+        self.fs = self.fc * s
+        self.stuck = self.coulomb & (v == 0.0)
+        self.pending = bool(self.stuck.any())
+
+    def _decide(self, M: np.ndarray, tau_bar: np.ndarray) -> None:
+        """Stick/slip of the resting joints: M q̈ = τ̄ + λ, q̈_S = 0, |λ_i| ≤ f_c,i (greedy)."""
+        self.pending = False
+        stuck = self.stuck.copy()
+        tau_bar = tau_bar.copy()
+        while stuck.any():
+            F = np.flatnonzero(~stuck)
+            S = np.flatnonzero(stuck)
+            aF = np.linalg.solve(M[np.ix_(F, F)], tau_bar[F]) if F.size else np.zeros(0)
+            lam = M[np.ix_(S, F)] @ aF - tau_bar[S]
+            ratio = np.abs(lam) / self.fc[S]
+            i = int(np.argmax(ratio))
+            if ratio[i] <= 1.0:
+                break
+            j = int(S[i])
+            d = -math.copysign(1.0, lam[i])  # slips along its net torque
+            stuck[j] = False
+            self.s[j] = d
+            self.fs[j] = self.fc[j] * d
+            tau_bar[j] -= self.fs[j]
+            self.breakaways += 1
+        self.stuck = stuck
+
+    # ------------------------------------------------------------------ forward dynamics
+    def aba(self, model, data, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """q̈ of the plant with friction, for the input torque τ (a drop-in for ``pin.aba``)."""
+        if not self.pending and not self.stuck.any():
+            return pin.aba(model, data, q, v, tau - self.b * v - self.fs)
+        M = _sym_crba(model, data, q)
+        rhs = tau - pin.nonLinearEffects(model, data, q, v)
+        return self.solve(M, rhs, v)
+
+    def solve(self, M: np.ndarray, rhs: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """q̈ from M q̈ = rhs + τ_f (rhs = τ − h(q, q̇)), the resting joints held if they stick."""
+        tau_bar = rhs - self.b * v - self.fs
+        if self.pending:
+            self._decide(M, tau_bar)
+            tau_bar = rhs - self.b * v - self.fs
+        if not self.stuck.any():
+            return np.linalg.solve(M, tau_bar)
+        a = np.zeros(self.n)
+        F = np.flatnonzero(~self.stuck)
+        if F.size:
+            a[F] = np.linalg.solve(M[np.ix_(F, F)], tau_bar[F])
+        return a
+
+    # ------------------------------------------------------------------ the step
+    def step(
+        self,
+        sim: Any,
+        t: float,
+        x: np.ndarray,
+        k1: np.ndarray,
+        k: int,
+        h: float,
+        refs: tuple | None = None,
+        euler: bool = False,
+    ) -> tuple[np.ndarray, list, Any]:
+        """One ETDRK4 (or ETD1) step from (t, x) with the current mode; ``k1`` = ẋ at (t, x).
+
+        Returns the new state (before stop events), the plant inputs of the later stages (for
+        the no-input-power test) and the two mid-step stage states (for the dissipation
+        quadrature; ``x`` itself for ETD1).
+        """
+        n = self.n
+        modes = _Modes(n, _sym_crba(sim.model, sim.data, x[:n]), self.b, ~self.stuck, h)
+        self.rho = modes.rho
+        N1 = modes.nonlinear(x, k1)
+        if euler:
+            return modes.apply(0, h, x) + h * modes.apply(1, h, N1), [], x
+        h2 = 0.5 * h
+        r2 = r4 = None
+        if refs is not None:
+            r2, r4 = refs
+        stage = sim.stage
+        E2x = modes.apply(0, h2, x)
+        xa = E2x + h2 * modes.apply(1, h2, N1)
+        fa, ua = stage(t + h2, xa, k, r2)
+        Na = modes.nonlinear(xa, fa)
+        xb = E2x + h2 * modes.apply(1, h2, Na)
+        fb, ub = stage(t + h2, xb, k, r2)
+        Nb = modes.nonlinear(xb, fb)
+        xc = modes.apply(0, h2, xa) + h2 * modes.apply(1, h2, 2.0 * Nb - N1)
+        fc, uc = stage(t + h, xc, k, r4)
+        Nc = modes.nonlinear(xc, fc)
+        x1 = modes.apply(0, h, x) + h * (
+            modes.apply(1, h, N1)
+            + modes.apply(2, h, 2.0 * (Na + Nb) - 3.0 * N1 - Nc)
+            + modes.apply(3, h, 4.0 * (N1 - Na - Nb + Nc))
+        )
+        return x1, [ua, ub, uc], (xa, xb)
+
+    def finish(self, model, data, x: np.ndarray) -> np.ndarray:
+        """Stop events of the step just taken (in place), then the mode of the next step."""
+        n = self.n
+        v = x[n : 2 * n]
+        stop = self.coulomb & (self.s != 0.0) & (self.s * v <= 0.0)
+        if stop.any():
+            Z = np.flatnonzero(stop)
+            Minv = np.linalg.inv(_sym_crba(model, data, x[:n]))
+            v -= Minv[:, Z] @ np.linalg.solve(Minv[np.ix_(Z, Z)], v[Z])
+            v[Z] = 0.0
+            self.stops += Z.size
+        self.last = (self.s, self.fs, self.stuck)  # the mode of the step just taken
+        self.start(v)
+        return x
+
+    def dissipation_rate(self, x: np.ndarray) -> float:
+        """q̇ᵀ B q̇ + f_cᵀ (s∘q̇) with the last step's s (the power the friction takes out)."""
+        v = x[self.n : 2 * self.n]
+        return float(v @ (self.b * v) + self.last[1] @ v)
+
+    def describe(self) -> dict:
+        return {"damping": self.b.tolist(), "coulomb": self.fc.tolist()}
+
+
+class TorqueSaturation:
+    """τ clipped at the effort limits, wrapped around a law's ``calc``; counts when and how much.
+
+    Joints without a finite positive limit are not clipped. Every evaluation of the law (each
+    integrator stage) is counted: ``fraction`` is the share of evaluations at the limit.
+    """
+
+    def __init__(self, calc: Callable, limit: np.ndarray):
+        self.inner = calc
+        self.limit = np.where(np.isfinite(limit) & (limit > 0), limit, np.inf)
+        n = len(limit)
+        self.calls = 0
+        self.count = np.zeros(n, dtype=np.int64)
+        self.first_t = np.full(n, np.nan)
+        self.last_t = np.full(n, np.nan)
+        self.max_excess = np.zeros(n)
+
+    def __call__(self, t, z, meas, ref):
+        tau, zdot = self.inner(t, z, meas, ref)
+        self.calls += 1
+        excess = np.abs(tau) - self.limit
+        over = excess > 0
+        if over.any():
+            self.count += over
+            self.first_t[over & np.isnan(self.first_t)] = t
+            self.last_t[over] = t
+            np.maximum(self.max_excess, np.where(over, excess, 0.0), out=self.max_excess)
+            tau = np.clip(tau, -self.limit, self.limit)
+        return tau, zdot
+
+    def summary(self) -> dict:
+        """JSON-able record: limits, saturated fraction, first/last time, max excess per joint."""
+        calls = max(self.calls, 1)
+
+        def _l(a):
+            return [None if not np.isfinite(x) else float(x) for x in a]
+
+        return {
+            "limit": _l(self.limit),
+            "fraction": (self.count / calls).tolist(),
+            "first_t": _l(self.first_t),
+            "last_t": _l(self.last_t),
+            "max_excess": self.max_excess.tolist(),
+        }
+
+
+class EnergyCheck:
+    """A passive step (no input power) must not gain energy beyond its own integration error.
+
+    Over the step, E₁ − E₀ + D ≤ tol, where D = ∫ (q̇ᵀBq̇ + f_cᵀ(s∘q̇)) dt is the friction's
+    dissipation (Simpson's rule on the step's stages; 0 without friction) and
+
+        tol = 10⁻¹² · (T + |V| + m g · 1 m) + 2 ε_h + |D_Simpson − D_trapezoid|,
+
+    the first term rounding at the energy's magnitude (T, V kinetic and potential energy, m the
+    arm's mass), ε_h the step's energy error estimated by step doubling (|E(x_h) − E(x_h/2,h/2)|
+    · 2ᵖ/(2ᵖ − 1), p the method's order; computed only when the rounding test fails). The energy
+    also may not grow in a step whose estimated error ε_h exceeds 10⁻⁴ of the energy scale: such a
+    step is too coarse to tell integration error from a genuine gain.
+    """
+
+    rel_round = 1e-12
+    coarse = 1e-4
+
+    def __init__(self, sim: Any, step: Callable, order: int, friction: JointFriction | None):
+        self.sim = sim
+        self.step = step
+        self.order = order
+        self.friction = friction
+        self.doublings = 0
+
+    def _energies(self, x):
+        sim = self.sim
+        n = sim.n
+        T = float(pin.computeKineticEnergy(sim.model, sim.data, x[:n], x[n : 2 * n]))
+        V = float(pin.computePotentialEnergy(sim.model, sim.data, x[:n]))
+        return T, V
+
+    def __call__(self, t, h, k, x0, x1, x_mid) -> None:
+        """Raise SimulationDiverged if the passive step (t, x0) → (t + h, x1) gained energy."""
+        T0, V0 = self._energies(x0)
+        T1, V1 = self._energies(x1)
+        E0, E1 = T0 + V0, T1 + V1
+        D = dD = 0.0
+        fr = self.friction
+        if fr is not None:
+            d0, d1 = fr.dissipation_rate(x0), fr.dissipation_rate(x1)
+            trap = 0.5 * h * (d0 + d1)
+            if x_mid is x0:
+                D, dD = trap, 0.5 * h * abs(d1 - d0)
+            else:
+                # Simpson's rule on the two mid-step stages of ETDRK4; the uncertainty: the
+                # trapezoid's difference and the spread of the two mid-step approximations
+                da, db = fr.dissipation_rate(x_mid[0]), fr.dissipation_rate(x_mid[1])
+                D = h / 6.0 * (d0 + 2.0 * (da + db) + d1)
+                dD = abs(D - trap) + 2.0 * h / 3.0 * abs(da - db)
+        sim = self.sim
+        mg = float(np.sum([i.mass for i in sim.model.inertias])) * float(
+            np.linalg.norm(sim.model.gravity.linear)
+        )
+        scale = max(T0 + abs(V0), T1 + abs(V1)) + mg
+        gain = E1 - E0 + D
+        tol = self.rel_round * scale
+        if gain <= tol:
+            return
+        eps = self._error(t, h, k, x0, x1)
+        where = (
+            f"energy grew from {E0:.12g} to {E1:.12g} J (by {E1 - E0:.3e} J"
+            + (f", {gain:.3e} J with the dissipation {D:.3e} J" if fr is not None else "")
+            + ") in a step with no input power"
+        )
+        if gain > tol + 2.0 * eps + dD:
+            raise SimulationDiverged(
+                t + h, x1, f"{where}; the step's integration error is only ≈ {eps:.3e} J"
+            )
+        if eps > self.coarse * scale:
+            raise SimulationDiverged(
+                t + h,
+                x1,
+                f"{where}, and the step's integration error ≈ {eps:.3e} J exceeds "
+                f"{self.coarse:g} of the energy scale {scale:.6g} J: the step is too large",
+            )
+
+    def _error(self, t, h, k, x0, x1) -> float:
+        """Energy error of the step by step doubling (the mode of friction held)."""
+        self.doublings += 1
+        fr = self.friction
+        saved = None
+        if fr is not None:  # the step's own mode (finish() has set the next one)
+            saved = (fr.s, fr.fs, fr.stuck, fr.pending)
+            fr.s, fr.fs, fr.stuck = fr.last
+            fr.pending = False
+        try:
+            sim = self.sim
+            xh = self.step(sim, t, x0, k, h)
+            xm = self.step(sim, t, x0, k, 0.5 * h)
+            xm = self.step(sim, t + 0.5 * h, xm, k, 0.5 * h)
+        finally:
+            if fr is not None and saved is not None:
+                fr.s, fr.fs, fr.stuck, fr.pending = saved
+        Eh = sum(self._energies(xh))
+        Em = sum(self._energies(xm))
+        p = self.order
+        return abs(Eh - Em) * 2.0**p / (2.0**p - 1.0)
+
+
+def rk4_step(sim: Any, t: float, x: np.ndarray, k: int, h: float) -> np.ndarray:
+    """One classical RK4 step of the closed loop (references evaluated at the stage times)."""
+    stage = sim.stage
+    h2 = 0.5 * h
+    k1, _ = stage(t, x, k, None)
+    k2, _ = stage(t + h2, x + h2 * k1, k, None)
+    k3, _ = stage(t + h2, x + h2 * k2, k, None)
+    k4, _ = stage(t + h, x + h * k3, k, None)
+    return x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def euler_step(sim: Any, t: float, x: np.ndarray, k: int, h: float) -> np.ndarray:
+    k1, _ = sim.stage(t, x, k, None)
+    return x + h * k1
+
+
+def friction_step(fr: JointFriction, euler: bool) -> Callable:
+    """The plant step with friction as a ``step(t, x, k, h)`` callable (the mode held)."""
+
+    def step(sim: Any, t: float, x: np.ndarray, k: int, h: float) -> np.ndarray:
+        k1, _ = sim.stage(t, x, k, None)
+        return fr.step(sim, t, x, k1, k, h, None, euler)[0]
+
+    return step
+
+
+def attach(
+    sim: Any,
+    plant: Any,
+    controller: Any,
+    *,
+    friction: bool,
+    torque_limits: bool,
+    method: str,
+    rel_round: float,
+) -> dict:
+    """Wire the plant's friction, saturation and energy check into the simulator's loop ``sim``.
+
+    Sets ``sim.aba`` (forward dynamics), ``sim.calc`` (the law, saturated), ``sim.friction``
+    (None for an ideal plant) and ``sim.energy_check``; returns the ``meta["plant"]`` record.
+
+    Raises
+    ------
+    ConfigError
+        ``solve_ivp`` with plant friction (stiction needs the fixed-step stick/slip decision), or
+        effort limits with an acceleration-feedback law (τ is solved with q̈; a clip breaks it).
+    """
+    fr = JointFriction(plant) if friction else None
+    if fr is not None and not fr.active:
+        fr = None
+    if fr is not None and method == "solve_ivp":
+        raise ConfigError(
+            f"{plant.name} has joint damping/friction: integrate it with method='rk4' or "
+            "'euler' (stiction needs the fixed-step stick/slip decision), or pass friction=False"
+        )
+    sat = None
+    if torque_limits:
+        if "a" in controller.measures:
+            raise ConfigError(
+                f"{controller.id} feeds back the acceleration: torque_limits is not supported "
+                "with it (τ and q̈ are solved together; a clip would break the loop)"
+            )
+        sat = TorqueSaturation(sim.calc, np.asarray(plant.effort_limit, dtype=float))
+        sim.calc = sat
+    if fr is not None:
+        sim.aba = fr.aba
+        sim.friction = fr
+        step, order = friction_step(fr, method == "euler"), (1 if method == "euler" else 4)
+    else:
+        step, order = (euler_step, 1) if method == "euler" else (rk4_step, 4)
+    sim.energy_check = EnergyCheck(sim, step, order, fr)
+    sim.energy_check.rel_round = rel_round
+    sim.saturation = sat
+    return {
+        "friction": fr is not None,
+        **(fr.describe() if fr is not None else {}),
+        "torque_limits": None if sat is None else sat.summary()["limit"],
+    }
