@@ -31,6 +31,7 @@ METRIC_LABELS: dict[str, tuple[str, str]] = {
     "rms_velocity_error": ("RMS velocity error", "rad/s"),
     "max_torque": ("Max |τ|", "N·m"),
     "rms_torque": ("RMS τ", "N·m"),
+    "saturated_fraction": ("Saturated fraction", "1"),
 }
 
 
@@ -85,6 +86,11 @@ def thesis_metrics(result: SimulationResult, *, t_from: float = 0.0) -> dict[str
         out["parameter_error"] = (
             float(np.linalg.norm(th - ts) / nrm) if nrm > 0 else float(np.linalg.norm(th))
         )
+    sat = result.meta.get("saturation")
+    if sat is not None:  # torque_limits=True: share of samples with τ_i at its effort limit
+        lim = np.array([np.inf if x is None else x for x in sat["limit"]], dtype=float)
+        at = np.abs(tau) >= lim * (1.0 - 1e-12)
+        out["saturated_fraction"] = [float(x) for x in at.mean(axis=0)] if len(tau) else []
     out["duration"] = float(result.t[-1] - result.t[0]) if len(result.t) else 0.0
     out["samples"] = int(sel.sum())
     return out

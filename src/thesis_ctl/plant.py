@@ -13,12 +13,14 @@ not clipped).
 One fixed step h from t_k (:class:`JointFriction`):
 
 1. **Stick or slip** (at the step's first stage, with the law's torque at t_k). A joint with
-   f_c > 0 and q̇_i = 0 *exactly* is at rest. The friction torques λ_S that keep the resting set
-   S at rest solve M_FF q̈_F = τ̄_F, λ_S = M_SF q̈_F − τ̄_S (q̈_S = 0), where τ̄ = τ − h(q, q̇) −
-   B q̇ − F_c s over the moving set F. If |λ_i| ≤ f_c,i for every i ∈ S, S sticks; otherwise the
-   joint with the largest |λ_i| / f_c,i slips in the direction of its net torque (s_i = −sgn λ_i)
-   and the test is repeated on the others. During the step the stuck joints are held by the
-   constraint q̈_S = 0 (their q̇ stays exactly 0: no creep), the moving ones keep their s.
+   f_c > 0 and q̇_i = 0 *exactly* is at rest. With τ̄ = τ − h(q, q̇) − B q̇ − F_c s (the moving
+   joints' Coulomb terms) the resting set C obeys M q̈ = τ̄ + E_C λ with, per joint i ∈ C,
+   |λ_i| ≤ f_c,i; q̈_i = 0 while |λ_i| < f_c,i; q̈_i λ_i ≤ 0 at the bound (friction opposes the
+   slip). These are the KKT conditions of λ = argmin ½ λᵀ(M⁻¹)_CC λ + ((M⁻¹τ̄)_C)ᵀλ over the
+   box (maximal dissipation); solved exactly when every joint sticks, else by projected
+   Gauss–Seidel. A joint at the bound with q̈_i ≠ 0 slips along q̈_i (s_i = −sgn λ_i); the rest
+   stick: during the step they are held by the constraint q̈_S = 0 (their q̇ stays exactly 0: no
+   creep), the moving joints keep their s.
 2. **Exponential integrator with exact damping** (ETDRK4, Cox & Matthews 2002, in the φ-function
    form of Hochbruck & Ostermann 2010). ẋ = A x + N(t, x) with A the linear part q̇ = v,
    v̇ = −M(q_k)⁻¹ B v on the moving joints, frozen at the step's start, and N the rest (rigid body,
@@ -31,9 +33,9 @@ One fixed step h from t_k (:class:`JointFriction`):
    becomes exponential Euler (ETD1). This is the role of MuJoCo's implicit integrators, which
    solve (M + h B) systems — first order; here the damping flow is exact.
 3. **Stop events.** A moving joint with f_c > 0 whose velocity has changed sign over the step
-   stopped inside it: its q̇ is set to 0 by the M-orthogonal projection onto {q̇_Z = 0} (an
-   impulse on the stopping joints only; kinetic energy can only decrease) and it is at rest for
-   step 1 of the next step.
+   stopped inside it: its q̇ is set to 0 by the M-orthogonal projection onto {q̇_Z = 0, q̇_S = 0}
+   (an impulse on the stopping joints Z and the held joints S, which stay at rest; kinetic energy
+   can only decrease) and it is at rest for step 1 of the next step.
 
 Tolerances: breakaway and stop instants are resolved to one step h (events are not located
 inside a step); a joint at rest under |net torque| ≤ f_c stays at rest exactly (q̇ = 0 to the
@@ -42,7 +44,8 @@ bit); the stop impulse is at most the change of momentum of one step.
 The energy check (:class:`EnergyCheck`) uses the same bookkeeping: over a step with no input
 power, E(t_k+1) − E(t_k) + ∫ (q̇ᵀ B q̇ + f_cᵀ (s∘q̇)) dt ≤ tolerance, the dissipation integral by
 Simpson's rule on the step's stages, the tolerance the step's own integration error (estimated by
-step doubling, only when the cheap test fails) plus rounding at the energy's magnitude.
+step doubling, only when the cheap test fails) plus rounding at the energy's magnitude and the
+uncertainty of the dissipation quadrature.
 """
 
 from __future__ import annotations
@@ -64,26 +67,29 @@ _INV_FACT = [1.0 / math.factorial(j) for j in range(8)]
 def phi_functions(z: np.ndarray, kmax: int) -> np.ndarray:
     """φ_0(z) … φ_kmax(z), elementwise: φ_0 = eᶻ, φ_{k+1}(z) = (φ_k(z) − 1/k!) / z.
 
-    Taylor series Σ_j zʲ / (j + k)! where |z| < 1 (no cancellation), the recursion elsewhere.
+    Where |z| < 1: φ_kmax by its Taylor series Σ_j zʲ / (j + kmax)! (Horner, 20 terms), then
+    down by φ_k = 1/k! + z φ_{k+1} (no cancellation); elsewhere up from eᶻ by the recursion.
     Returns an array of shape (kmax + 1, len(z)).
     """
     z = np.asarray(z, dtype=float).ravel()
     out = np.empty((kmax + 1, z.size))
     small = np.abs(z) < 1.0
-    zs = z[small]
-    for k in range(kmax + 1):
-        term = np.full(zs.shape, _INV_FACT[k])
-        acc = term.copy()
-        for j in range(1, 22):
-            term = term * zs / (j + k)
-            acc += term
-        out[k, small] = acc
-    zb = z[~small]
-    f = np.exp(zb)
-    out[0, ~small] = f
-    for k in range(kmax):
-        f = (f - _INV_FACT[k]) / zb
-        out[k + 1, ~small] = f
+    if small.any():
+        zs = z[small]
+        acc = np.full(zs.shape, 1.0 / math.factorial(kmax + 20))
+        for j in range(19, -1, -1):
+            acc = acc * zs + 1.0 / math.factorial(kmax + j)
+        out[kmax, small] = acc
+        for k in range(kmax - 1, -1, -1):
+            acc = _INV_FACT[k] + zs * acc
+            out[k, small] = acc
+    if not small.all():
+        zb = z[~small]
+        f = np.exp(zb)
+        out[0, ~small] = f
+        for k in range(kmax):
+            f = (f - _INV_FACT[k]) / zb
+            out[k + 1, ~small] = f
     return out
 
 
@@ -112,7 +118,9 @@ class _Modes:
             self.mu = np.zeros(0)
         self.rho = float(lam.max()) if F.size else 0.0  # fastest damping rate, 1/s
         self.h = h
-        self.ph = {h: phi_functions(h * self.mu, 4), 0.5 * h: phi_functions(0.5 * h * self.mu, 4)}
+        m = self.mu.size
+        both = phi_functions(np.concatenate((h * self.mu, 0.5 * h * self.mu)), 4)
+        self.ph = {h: both[:, :m], 0.5 * h: both[:, m:]}
 
     def apply(self, j: int, s: float, x: np.ndarray) -> np.ndarray:
         """φ_j(sA) x for x = [q, v, z] (z and the held joints: multiplied by φ_j(0) = 1/j!)."""
@@ -188,27 +196,40 @@ class JointFriction:
         self.pending = bool(self.stuck.any())
 
     def _decide(self, M: np.ndarray, tau_bar: np.ndarray) -> None:
-        """Stick/slip of the resting joints: M q̈ = τ̄ + λ, q̈_S = 0, |λ_i| ≤ f_c,i (greedy)."""
+        """Stick/slip of the resting joints C: the box problem of maximal dissipation.
+
+        M q̈ = τ̄ + E_C λ with a_C = a₀ + A λ (A = (M⁻¹)_CC, a₀ = (M⁻¹τ̄)_C) and, per joint,
+        |λ_i| ≤ f_c,i, a_i = 0 if |λ_i| < f_c,i, a_i λ_i ≤ 0 at the bound: λ minimises
+        ½ λᵀAλ + a₀ᵀλ over the box (its KKT conditions), solved exactly when all stick, else by
+        projected Gauss–Seidel. Joints at the bound with a_i ≠ 0 slip along a_i; the others stick.
+        """
         self.pending = False
-        stuck = self.stuck.copy()
-        tau_bar = tau_bar.copy()
-        while stuck.any():
-            F = np.flatnonzero(~stuck)
-            S = np.flatnonzero(stuck)
-            aF = np.linalg.solve(M[np.ix_(F, F)], tau_bar[F]) if F.size else np.zeros(0)
-            lam = M[np.ix_(S, F)] @ aF - tau_bar[S]
-            ratio = np.abs(lam) / self.fc[S]
-            i = int(np.argmax(ratio))
-            if ratio[i] <= 1.0:
+        C = np.flatnonzero(self.stuck)
+        Minv = np.linalg.inv(M)
+        a0 = (Minv @ tau_bar)[C]
+        A = Minv[np.ix_(C, C)]
+        f = self.fc[C]
+        lam = -np.linalg.solve(A, a0)  # all held
+        if np.all(np.abs(lam) <= f):
+            return
+        lam = np.clip(lam, -f, f)
+        diag = np.diag(A).copy()
+        for _ in range(1000):
+            change = 0.0
+            for i in range(C.size):
+                new = min(max(lam[i] - (a0[i] + A[i] @ lam) / diag[i], -f[i]), f[i])
+                change = max(change, abs(new - lam[i]))
+                lam[i] = new
+            if change <= 1e-14 * f.max():
                 break
-            j = int(S[i])
-            d = -math.copysign(1.0, lam[i])  # slips along its net torque
-            stuck[j] = False
-            self.s[j] = d
-            self.fs[j] = self.fc[j] * d
-            tau_bar[j] -= self.fs[j]
+        a = a0 + A @ lam
+        d = -np.sign(lam)
+        slip = (np.abs(lam) >= f * (1.0 - 1e-9)) & (a * d > 0.0)
+        for j, dj in zip(C[slip], d[slip], strict=True):
+            self.stuck[j] = False
+            self.s[j] = dj
+            self.fs[j] = self.fc[j] * dj
             self.breakaways += 1
-        self.stuck = stuck
 
     # ------------------------------------------------------------------ forward dynamics
     def aba(self, model, data, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -285,11 +306,12 @@ class JointFriction:
         v = x[n : 2 * n]
         stop = self.coulomb & (self.s != 0.0) & (self.s * v <= 0.0)
         if stop.any():
-            Z = np.flatnonzero(stop)
+            # the held joints stay held: the impulse acts on the stopping and the stuck joints
+            Z = np.flatnonzero(stop | self.stuck)
             Minv = np.linalg.inv(_sym_crba(model, data, x[:n]))
             v -= Minv[:, Z] @ np.linalg.solve(Minv[np.ix_(Z, Z)], v[Z])
             v[Z] = 0.0
-            self.stops += Z.size
+            self.stops += int(stop.sum())
         self.last = (self.s, self.fs, self.stuck)  # the mode of the step just taken
         self.start(v)
         return x
@@ -359,7 +381,8 @@ class EnergyCheck:
 
     the first term rounding at the energy's magnitude (T, V kinetic and potential energy, m the
     arm's mass), ε_h the step's energy error estimated by step doubling (|E(x_h) − E(x_h/2,h/2)|
-    · 2ᵖ/(2ᵖ − 1), p the method's order; computed only when the rounding test fails). The energy
+    · 2ᵖ/(2ᵖ − 1), p the method's order; computed only when E₁ − E₀ + D exceeds the other two
+    terms, the last being the uncertainty of the quadrature of D, 0 without friction). The energy
     also may not grow in a step whose estimated error ε_h exceeds 10⁻⁴ of the energy scale: such a
     step is too coarse to tell integration error from a genuine gain.
     """
@@ -406,7 +429,7 @@ class EnergyCheck:
         scale = max(T0 + abs(V0), T1 + abs(V1)) + mg
         gain = E1 - E0 + D
         tol = self.rel_round * scale
-        if gain <= tol:
+        if gain <= tol + dD:  # within rounding and the dissipation quadrature's uncertainty
             return
         eps = self._error(t, h, k, x0, x1)
         where = (
@@ -501,8 +524,9 @@ def attach(
         fr = None
     if fr is not None and method == "solve_ivp":
         raise ConfigError(
-            f"{plant.name} has joint damping/friction: integrate it with method='rk4' or "
-            "'euler' (stiction needs the fixed-step stick/slip decision), or pass friction=False"
+            f"{plant.name} has joint damping/friction: method='solve_ivp' cannot integrate its "
+            "stiction; use method='rk4' or 'euler' (the fixed-step stick/slip decision), or "
+            "friction=False"
         )
     sat = None
     if torque_limits:
