@@ -71,6 +71,7 @@ def one_joint(inertia: float, damping: float, friction: float) -> Robot:
     )
     model.lowerPositionLimit = np.array([-1e3])
     model.upperPositionLimit = np.array([1e3])
+    model.velocityLimit = np.array([1e3])
     model.damping = np.array([damping])
     model.friction = np.array([friction])
     return Robot.from_model(model, name="wheel")
@@ -227,6 +228,7 @@ def test_a_joint_held_while_its_neighbour_moves():
     torque needed to hold it (Pinocchio: M₂₁ q̈₁ + h₂) is below f_c,2."""
     model = planar_2r(False)
     model.friction = np.array([0.2, 2.0])
+    model.velocityLimit = np.array([100.0, 100.0])
     robot = Robot.from_model(model, name="2r")
     ConstantTorque.tau0 = np.array([1.0, 0.0])
     res = simulate(robot, ConstantTorque(robot.copy()), constant([0.0, 0.0]), duration=0.4, dt=1e-3)
