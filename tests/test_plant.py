@@ -377,3 +377,23 @@ def test_energy_gain_from_too_large_a_step_is_caught_by_the_energy_check():
             check=NO_VELOCITY_BOUND,
         )
     assert info.value.t < 5.0
+
+
+# ---------------------------------------------------------------------------------- CLI
+def test_cli_friction_and_torque_limit_flags(capsys):
+    import json
+
+    from thesis_ctl.cli import main
+
+    base = ["run", "--robot", "z1", "--controller", "computed_torque", "--duration", "0.1"]
+    assert main([*base, "--json"]) == 0
+    real = json.loads(capsys.readouterr().out)
+    assert main([*base, "--json", "--no-friction"]) == 0
+    ideal = json.loads(capsys.readouterr().out)
+    # the law's model is the rigid arm: exact tracking only on the ideal plant
+    assert max(ideal["metrics"]["rms_tracking_error"]) < 1e-9
+    assert max(real["metrics"]["rms_tracking_error"]) > 1e-4
+    assert main([*base, "--json", "--torque-limits"]) == 0
+    limited = json.loads(capsys.readouterr().out)
+    assert len(limited["metrics"]["saturated_fraction"]) == 7
+    assert "saturated_fraction" not in real["metrics"]

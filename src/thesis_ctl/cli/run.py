@@ -99,7 +99,19 @@ def spec_from_args(
         record_every=record_every,
         save=save,
         keep_result=keep_result,
+        options=plant_options(args),
     )
+
+
+def plant_options(args) -> dict:
+    """simulate() keywords of --no-friction / --torque-limits (only those that differ from the
+    defaults, so that a spec without them is unchanged)."""
+    opts: dict = {}
+    if getattr(args, "no_friction", False):
+        opts["friction"] = False
+    if getattr(args, "torque_limits", False):
+        opts["torque_limits"] = True
+    return opts
 
 
 def cmd_run(args) -> int:
@@ -205,6 +217,17 @@ def add_simulation_arguments(p: argparse.ArgumentParser, *, dt_help: str) -> Non
         help="standard deviation of the velocity measurement noise, rad/s",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of noise and generic references")
+    p.add_argument(
+        "--no-friction",
+        action="store_true",
+        help="ideal plant: ignore the URDF's joint damping and Coulomb friction (<dynamics>), "
+        "which the plant applies by default, with stiction",
+    )
+    p.add_argument(
+        "--torque-limits",
+        action="store_true",
+        help="clip τ at the URDF effort limits; the metrics report the saturated fraction",
+    )
 
 
 def add_parsers(sub) -> None:
