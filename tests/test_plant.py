@@ -248,8 +248,8 @@ def test_a_joint_held_while_its_neighbour_moves():
 
 @pytest.mark.parametrize("b", [0.0, 0.4])
 def test_a_moving_joint_stops_when_its_friction_says_and_stays_stopped(b):
-    """I q̇' = −b q̇ − f_c from q̇₀ = 2: stops at t* = (I/b) ln(1 + b q̇₀/f_c) (I q̇₀/f_c if b = 0)."""
-    inertia, fc, v0, dt = 0.05, 0.5, 2.0, 1e-3
+    """I q̇' = −b q̇ − f_c from q̇₀ ≈ 2: stops at t* = (I/b) ln(1 + b q̇₀/f_c) (I q̇₀/f_c if b = 0)."""
+    inertia, fc, v0, dt = 0.05, 0.5, 2.0123, 1e-3  # t* off the sample grid
     robot = one_joint(inertia, b, fc)
     res = simulate(
         robot, Zero(robot.copy()), constant([0.0]), duration=0.5, dt=dt, q0=[0.0], v0=[v0]

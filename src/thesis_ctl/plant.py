@@ -50,6 +50,7 @@ uncertainty of the dissipation quadrature.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from typing import Any
@@ -67,17 +68,17 @@ _INV_FACT = [1.0 / math.factorial(j) for j in range(8)]
 def phi_functions(z: np.ndarray, kmax: int) -> np.ndarray:
     """φ_0(z) … φ_kmax(z), elementwise: φ_0 = eᶻ, φ_{k+1}(z) = (φ_k(z) − 1/k!) / z.
 
-    Where |z| < 1: φ_kmax by its Taylor series Σ_j zʲ / (j + kmax)! (Horner, 20 terms), then
+    Where |z| < 1/2: φ_kmax by its Taylor series Σ_j zʲ / (j + kmax)! (Horner, 16 terms), then
     down by φ_k = 1/k! + z φ_{k+1} (no cancellation); elsewhere up from eᶻ by the recursion.
     Returns an array of shape (kmax + 1, len(z)).
     """
     z = np.asarray(z, dtype=float).ravel()
     out = np.empty((kmax + 1, z.size))
-    small = np.abs(z) < 1.0
+    small = np.abs(z) < 0.5
     if small.any():
         zs = z[small]
-        acc = np.full(zs.shape, 1.0 / math.factorial(kmax + 20))
-        for j in range(19, -1, -1):
+        acc = np.full(zs.shape, 1.0 / math.factorial(kmax + 16))
+        for j in range(15, -1, -1):
             acc = acc * zs + 1.0 / math.factorial(kmax + j)
         out[kmax, small] = acc
         for k in range(kmax - 1, -1, -1):
@@ -93,9 +94,17 @@ def phi_functions(z: np.ndarray, kmax: int) -> np.ndarray:
     return out
 
 
+@functools.lru_cache(maxsize=8)
+def _lower(n: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.tril_indices(n, -1)
+
+
 def _sym_crba(model, data, q) -> np.ndarray:
-    M = pin.crba(model, data, q)
-    return np.triu(M) + np.triu(M, 1).T
+    """M(q), both triangles (Pinocchio's CRBA fills the upper one)."""
+    M = np.array(pin.crba(model, data, q))
+    il = _lower(M.shape[0])
+    M[il] = M.T[il]
+    return M
 
 
 class _Modes:
@@ -134,6 +143,23 @@ class _Modes:
             out[n + F] = self.P @ (ph[j] * w)
         if S.size:
             out[S] += s * _INV_FACT[j + 1] * xv[S]
+        return out
+
+    def combine(self, s: float, terms: list) -> np.ndarray:
+        """Σ c φ_j(sA) x over ``terms`` = [(j, c, x), ...] (as :meth:`apply`, batched)."""
+        n, F, S = self.n, self.F, self.S
+        ph = self.ph[s]
+        out = sum(c * _INV_FACT[j] * x for j, c, x in terms)
+        assert isinstance(out, np.ndarray)
+        if F.size:
+            W = self.Pinv @ np.stack([x[n + F] for _, _, x in terms], axis=1)
+            wv = sum(c * ph[j] * W[:, i] for i, (j, c, _) in enumerate(terms))
+            wq = sum(c * ph[j + 1] * W[:, i] for i, (j, c, _) in enumerate(terms))
+            out[F] += s * (self.P @ wq)
+            out[n + F] = self.P @ wv
+        if S.size:
+            for j, c, x in terms:
+                out[S] += s * c * _INV_FACT[j + 1] * x[n + S]
         return out
 
     def nonlinear(self, x: np.ndarray, f: np.ndarray) -> np.ndarray:
@@ -290,13 +316,17 @@ class JointFriction:
         xb = E2x + h2 * modes.apply(1, h2, Na)
         fb, ub = stage(t + h2, xb, k, r2)
         Nb = modes.nonlinear(xb, fb)
-        xc = modes.apply(0, h2, xa) + h2 * modes.apply(1, h2, 2.0 * Nb - N1)
+        xc = modes.combine(h2, [(0, 1.0, xa), (1, h2, 2.0 * Nb - N1)])
         fc, uc = stage(t + h, xc, k, r4)
         Nc = modes.nonlinear(xc, fc)
-        x1 = modes.apply(0, h, x) + h * (
-            modes.apply(1, h, N1)
-            + modes.apply(2, h, 2.0 * (Na + Nb) - 3.0 * N1 - Nc)
-            + modes.apply(3, h, 4.0 * (N1 - Na - Nb + Nc))
+        x1 = modes.combine(
+            h,
+            [
+                (0, 1.0, x),
+                (1, h, N1),
+                (2, h, 2.0 * (Na + Nb) - 3.0 * N1 - Nc),
+                (3, h, 4.0 * (N1 - Na - Nb + Nc)),
+            ],
         )
         return x1, [ua, ub, uc], (xa, xb)
 
@@ -396,6 +426,7 @@ class EnergyCheck:
         self.order = order
         self.friction = friction
         self.doublings = 0
+        self._mg: tuple[Any, float] = (None, 0.0)
 
     def _energies(self, x):
         sim = self.sim
@@ -406,6 +437,8 @@ class EnergyCheck:
 
     def __call__(self, t, h, k, x0, x1, x_mid) -> None:
         """Raise SimulationDiverged if the passive step (t, x0) → (t + h, x1) gained energy."""
+        if self.rel_round == math.inf:  # switched off
+            return
         T0, V0 = self._energies(x0)
         T1, V1 = self._energies(x1)
         E0, E1 = T0 + V0, T1 + V1
@@ -423,9 +456,10 @@ class EnergyCheck:
                 D = h / 6.0 * (d0 + 2.0 * (da + db) + d1)
                 dD = abs(D - trap) + 2.0 * h / 3.0 * abs(da - db)
         sim = self.sim
-        mg = float(np.sum([i.mass for i in sim.model.inertias])) * float(
-            np.linalg.norm(sim.model.gravity.linear)
-        )
+        if self._mg[0] is not sim.model:  # (a payload change replaces the model)
+            mass = float(np.sum([i.mass for i in sim.model.inertias]))
+            self._mg = (sim.model, mass * float(np.linalg.norm(sim.model.gravity.linear)))
+        mg = self._mg[1]
         scale = max(T0 + abs(V0), T1 + abs(V1)) + mg
         gain = E1 - E0 + D
         tol = self.rel_round * scale
