@@ -185,7 +185,8 @@ def test_damped_free_motion_matches_an_independent_integration(name, dt, tol):
 
 
 def test_energy_identity_with_damping_coulomb_and_input_power():
-    """z1 (URDF damping and friction) driven by τ(t): E(T) − E(0) = ∫ (q̇ᵀτ − q̇ᵀBq̇ − f_cᵀ|q̇|)."""
+    """z1 (URDF damping and friction) driven by τ(t): E(T) − E(0) = ∫ (q̇ᵀτ − q̇ᵀBq̇ − f_cᵀ|q̇|),
+    with joints sticking and slipping."""
     robot = load_robot("z1")
     dt = 2e-4
     res = simulate(robot, SineTorque(robot.copy()), constant(robot.q_home), duration=0.2, dt=dt)
@@ -199,6 +200,11 @@ def test_energy_identity_with_damping_coulomb_and_input_power():
     power = np.einsum("ij,ij->i", v, res.tau) - v**2 @ robot.damping - np.abs(v) @ robot.friction
     work = np.sum(0.5 * dt * (power[1:] + power[:-1]))
     assert abs(v).max() > 0.5  # the arm moves
+    # joints stick and slip (z1's f_c = 1–2 N·m against a 3 N·m drive) without chattering at
+    # the step scale: a handful of rest ↔ motion transitions per joint, not one per step
+    rest = v == 0.0
+    assert rest.any(axis=0).sum() >= 3
+    assert np.abs(np.diff(rest.astype(int), axis=0)).sum(axis=0).max() <= 5
     assert abs((E[-1] - E[0]) - work) < 1e-4 * np.sum(np.abs(power)) * dt
 
 
