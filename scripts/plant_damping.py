@@ -67,6 +67,31 @@ def naive_rk4(model, data, B, x, dt, steps):
     return None
 
 
+def lie_split(model, data, B, x, dt, steps):
+    """First-order split: an RK4 step of the rigid body, then the exact damping flow
+    q̇ ← exp(−h M(q)⁻¹ B) q̇ at the new q (what a damping treatment first order in h gives)."""
+    from scipy.linalg import expm
+
+    n = model.nv
+    zero = np.zeros(n)
+
+    def f(x):
+        return np.concatenate([x[n:], pin.aba(model, data, x[:n], x[n:], zero)])
+
+    out = [x[:n].copy()]
+    for _ in range(steps):
+        k1 = f(x)
+        k2 = f(x + 0.5 * dt * k1)
+        k3 = f(x + 0.5 * dt * k2)
+        k4 = f(x + dt * k3)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        M = pin.crba(model, data, x[:n])
+        M = np.triu(M) + np.triu(M, 1).T
+        x[n:] = expm(-dt * np.linalg.solve(M, np.diag(B))) @ x[n:]
+        out.append(x[:n].copy())
+    return np.array(out)
+
+
 def main(quick: bool) -> None:
     for name in ("z1", "xarm7"):
         robot = load_robot(name)
@@ -108,6 +133,10 @@ def main(quick: bool) -> None:
             )
             err = np.abs(res.q - sol.y[:n].T).max()
             print(f"  damping only vs solve_ivp, 0.5 s at dt = {dt:g}: max |Δq| = {err:.2e} rad")
+            if dt == 1e-4:
+                lie = lie_split(model, data, B, np.concatenate([q0, np.zeros(n)]), dt, 5000)
+                err = np.abs(lie[::10] - sol.y[:n].T).max()
+                print(f"  first-order split (RK4 + exact damping flow) at 0.1 ms: {err:.2e} rad")
         kw = dict(duration=2.0, dt=1e-3, q0=q0, check=FREE)
         real = simulate(robot, Zero(robot.copy()), constant(q0), **kw)
         ideal = simulate(robot, Zero(robot.copy()), constant(q0), friction=False, **kw)

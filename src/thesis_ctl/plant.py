@@ -29,7 +29,7 @@ One fixed step h from t_k (:class:`JointFriction`):
    (Cholesky M_FF = L Lᵀ, eigenvectors of L⁻¹ B L⁻ᵀ), so damping of any stiffness is integrated
    stably (dt·b·(M⁻¹)_ii ≈ 15 on xarm7 at 1 ms, far past explicit RK4's limit ≈ 2.8) and
    exactly for its frozen part, a constant force gives the exact terminal velocity, and the
-   scheme stays 4th order in h (a first-order split of the damping would not). Method "euler"
+   scheme stays 4th order in h (a split first order in the damping does not). Method "euler"
    becomes exponential Euler (ETD1). This is the role of MuJoCo's implicit integrators, which
    solve (M + h B) systems — first order; here the damping flow is exact.
 3. **Stop events.** A moving joint with f_c > 0 whose velocity has changed sign over the step
