@@ -8,7 +8,8 @@ For each arm, zero torque from the home posture:
   M q̈ = −C q̇ − g − B q̇ from pin.crba / pin.nle, over 0.5 s at dt = 1 ms and 0.1 ms;
 * effect: max |q_friction − q_ideal| over 2 s at 1 ms, full URDF friction (damping + Coulomb);
 * stability: 2 s at 1 ms with friction from a random spin, energy never grows (checked) and
-  the wall time per step.
+  the wall time per step;
+* cost: computed_torque over 1 s at 1 ms with and without friction, wall time per step.
 
 Usage: ``python scripts/plant_damping.py [--quick]`` (``--quick``: skip the 0.1 ms run).
 """
@@ -23,9 +24,9 @@ import pinocchio as pin
 from scipy.integrate import solve_ivp
 
 from thesis_ctl import load_robot, simulate
-from thesis_ctl.controllers import Controller
+from thesis_ctl.controllers import Controller, make
 from thesis_ctl.simulate import DivergenceCheck
-from thesis_ctl.trajectories import constant
+from thesis_ctl.trajectories import constant, quintic
 
 FREE = DivergenceCheck(velocity_margin=1e6, max_abs_v=1e6)
 
@@ -161,6 +162,17 @@ def main(quick: bool) -> None:
             f"  2 s from a spin at 1 ms: not diverged, energy {E[0]:.6g} → {E[-1]:.6g} J, "
             f"max step-to-step rise {np.diff(E).max():.2e} J; {1e3 * wall / 2000:.2f} ms/step "
             "(energy check on: every step is passive)"
+        )
+        law = make("computed_torque", robot.copy())
+        ref = quintic(q0, q0 + 0.3, 1.0)
+        ms = []
+        for fr in (True, False):
+            t0 = time.perf_counter()
+            simulate(robot, law, ref, duration=1.0, dt=1e-3, friction=fr)
+            ms.append(time.perf_counter() - t0)
+        print(
+            f"  computed_torque, quintic +0.3 rad in 1 s: {ms[0]:.2f} ms/step with friction, "
+            f"{ms[1]:.2f} ms/step ideal"
         )
 
 
