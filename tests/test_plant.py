@@ -401,5 +401,5 @@ def test_cli_friction_and_torque_limit_flags(capsys):
     assert max(real["metrics"]["rms_tracking_error"]) > 1e-4
     assert main([*base, "--json", "--torque-limits"]) == 0
     limited = json.loads(capsys.readouterr().out)
-    assert len(limited["metrics"]["saturated_fraction"]) == 7
+    assert len(limited["metrics"]["saturated_fraction"]) == len(limited["metrics"]["max_torque"])
     assert "saturated_fraction" not in real["metrics"]
