@@ -146,12 +146,15 @@ def _damped_reference(robot: Robot, q0, t_eval):
     return sol.y[:n].T
 
 
-@pytest.mark.parametrize(("name", "dt", "tol"), [("xarm7", 1e-4, 1e-5), ("z1", 1e-3, 1e-6)])
+@pytest.mark.parametrize(
+    ("name", "dt", "tol"), [("xarm7", 1e-4, 1e-5), ("xarm7", 1e-3, 1e-6), ("z1", 1e-3, 1e-6)]
+)
 def test_damped_free_motion_matches_an_independent_integration(name, dt, tol):
     """Zero torque, URDF damping (Coulomb set to 0): against solve_ivp over 0.5 s.
 
-    xarm7 at 0.1 ms is the issue's accuracy test; z1 at the default 1 ms shows the default step
-    is both stable and accurate with the damping treated exactly (dt·b·(M⁻¹)ᵢᵢ ≫ 2.8 there).
+    xarm7 at 0.1 ms is the issue's accuracy test; xarm7 at the default 1 ms shows the default
+    step stable and accurate with the damping treated exactly although dt·b·(M⁻¹)ᵢᵢ = 14.6 there
+    (explicit RK4 with the damping in its stages blows up in 2 ms).
     """
     robot = load_robot(name).copy()
     robot.model.friction = np.zeros(robot.n)
@@ -345,6 +348,7 @@ def _erd_arms():
     return arms
 
 
+@pytest.mark.filterwarnings("ignore::thesis_ctl.validate.ModelWarning")  # URDF extensions
 def test_free_fall_of_every_example_robot_data_arm_is_not_flagged():
     """Passive fall from home (and with a spin) at 1 ms, damping and friction on: never flagged."""
     arms = _erd_arms()
