@@ -305,19 +305,20 @@ class JointFriction:
         if euler:
             return modes.apply(0, h, x) + h * modes.apply(1, h, N1), [], x
         h2 = 0.5 * h
-        r2 = r4 = None
         if refs is not None:
             r2, r4 = refs
+        else:
+            r2, r4 = sim.reference(t + h2), sim.reference(t + h)
         stage = sim.stage
         E2x = modes.apply(0, h2, x)
         xa = E2x + h2 * modes.apply(1, h2, N1)
-        fa, ua = stage(t + h2, xa, k, r2)
+        fa, _, ua, *_ = stage(t + h2, xa, k, r2)
         Na = modes.nonlinear(xa, fa)
         xb = E2x + h2 * modes.apply(1, h2, Na)
-        fb, ub = stage(t + h2, xb, k, r2)
+        fb, _, ub, *_ = stage(t + h2, xb, k, r2)
         Nb = modes.nonlinear(xb, fb)
         xc = modes.combine(h2, [(0, 1.0, xa), (1, h2, 2.0 * Nb - N1)])
-        fc, uc = stage(t + h, xc, k, r4)
+        fc, _, uc, *_ = stage(t + h, xc, k, r4)
         Nc = modes.nonlinear(xc, fc)
         x1 = modes.combine(
             h,
@@ -510,23 +511,23 @@ def rk4_step(sim: Any, t: float, x: np.ndarray, k: int, h: float) -> np.ndarray:
     """One classical RK4 step of the closed loop (references evaluated at the stage times)."""
     stage = sim.stage
     h2 = 0.5 * h
-    k1, _ = stage(t, x, k, None)
-    k2, _ = stage(t + h2, x + h2 * k1, k, None)
-    k3, _ = stage(t + h2, x + h2 * k2, k, None)
-    k4, _ = stage(t + h, x + h * k3, k, None)
+    ref = sim.reference
+    k1 = stage(t, x, k, ref(t))[0]
+    k2 = stage(t + h2, x + h2 * k1, k, ref(t + h2))[0]
+    k3 = stage(t + h2, x + h2 * k2, k, ref(t + h2))[0]
+    k4 = stage(t + h, x + h * k3, k, ref(t + h))[0]
     return x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
 def euler_step(sim: Any, t: float, x: np.ndarray, k: int, h: float) -> np.ndarray:
-    k1, _ = sim.stage(t, x, k, None)
-    return x + h * k1
+    return x + h * sim.stage(t, x, k, sim.reference(t))[0]
 
 
 def friction_step(fr: JointFriction, euler: bool) -> Callable:
     """The plant step with friction as a ``step(t, x, k, h)`` callable (the mode held)."""
 
     def step(sim: Any, t: float, x: np.ndarray, k: int, h: float) -> np.ndarray:
-        k1, _ = sim.stage(t, x, k, None)
+        k1 = sim.stage(t, x, k, sim.reference(t))[0]
         return fr.step(sim, t, x, k1, k, h, None, euler)[0]
 
     return step
@@ -544,8 +545,9 @@ def attach(
 ) -> dict:
     """Wire the plant's friction, saturation and energy check into the simulator's loop ``sim``.
 
-    Sets ``sim.aba`` (forward dynamics), ``sim.calc`` (the law, saturated), ``sim.friction``
-    (None for an ideal plant) and ``sim.energy_check``; returns the ``meta["plant"]`` record.
+    Sets ``sim.plant_acceleration`` (the plant's forward dynamics, with friction), ``sim.calc``
+    (the law, saturated), ``sim.friction`` (None for an ideal plant), ``sim.saturation`` and
+    ``sim.monitor.energy_check``; returns the ``meta["plant"]`` record.
 
     Raises
     ------
@@ -572,13 +574,19 @@ def attach(
         sat = TorqueSaturation(sim.calc, np.asarray(plant.effort_limit, dtype=float))
         sim.calc = sat
     if fr is not None:
-        sim.aba = fr.aba
+        fr_aba = fr.aba
+
+        def plant_acceleration(q, v, u):
+            return fr_aba(sim.model, sim.data, q, v, u)
+
+        sim.plant_acceleration = plant_acceleration
         sim.friction = fr
         step, order = friction_step(fr, method == "euler"), (1 if method == "euler" else 4)
     else:
         step, order = (euler_step, 1) if method == "euler" else (rk4_step, 4)
-    sim.energy_check = EnergyCheck(sim, step, order, fr)
-    sim.energy_check.rel_round = rel_round
+    check = EnergyCheck(sim, step, order, fr)
+    check.rel_round = rel_round
+    sim.monitor.energy_check = check
     sim.saturation = sat
     return {
         "friction": fr is not None,
