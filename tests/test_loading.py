@@ -322,7 +322,16 @@ def test_following_the_lock_hint_works_when_a_fixed_joint_shares_a_link_name(tmp
     from thesis_ctl.experiments import reference_for
     from thesis_ctl.metrics import thesis_metrics
 
-    res = simulate(r, make("computed_torque", r.copy()), reference_for(r), duration=0.2, dt=1e-3)
+    # the ideal plant: the corpus arm's <dynamics damping friction> is applied by default and
+    # is not in computed torque's model (thesis_ctl.plant)
+    res = simulate(
+        r,
+        make("computed_torque", r.copy()),
+        reference_for(r),
+        duration=0.2,
+        dt=1e-3,
+        friction=False,
+    )
     assert not res.diverged
     assert max(thesis_metrics(res)["tracking_error_pct"]) < 1e-6
 
