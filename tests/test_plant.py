@@ -355,9 +355,9 @@ def test_free_fall_of_every_example_robot_data_arm_is_not_flagged():
     assert len(arms) >= 20
     rng = np.random.default_rng(3)
     for robot in arms:
-        q0 = robot.q_home + rng.uniform(-0.5, 0.5, robot.n)
-        v0 = rng.uniform(-1.0, 1.0, robot.n)
-        for v in (v0,):
+        spin = (robot.q_home + rng.uniform(-0.5, 0.5, robot.n), rng.uniform(-1.0, 1.0, robot.n))
+        for q0, v0 in ((robot.q_home, np.zeros(robot.n)), spin):
+            # the default checks: a passive fall beyond the rated speed is no divergence
             res = simulate(
                 robot,
                 Zero(robot.copy()),
@@ -365,11 +365,10 @@ def test_free_fall_of_every_example_robot_data_arm_is_not_flagged():
                 duration=0.3,
                 dt=1e-3,
                 q0=q0,
-                v0=v,
-                check=NO_VELOCITY_BOUND,
+                v0=v0,
                 raise_on_divergence=False,
             )
-            assert not res.diverged, (robot.name, res.meta.get("divergence"))
+            assert not res.diverged, (robot.name, res.divergence)
 
 
 def test_energy_gain_from_too_large_a_step_is_caught_by_the_energy_check():
@@ -407,3 +406,19 @@ def test_cli_friction_and_torque_limit_flags(capsys):
     limited = json.loads(capsys.readouterr().out)
     assert len(limited["metrics"]["saturated_fraction"]) == len(limited["metrics"]["max_torque"])
     assert "saturated_fraction" not in real["metrics"]
+
+
+def test_kinova_free_fall_for_two_seconds_is_not_flagged():
+    """Its wrist spins up to ~300 rad/s: past 10× its rated speed, and where step doubling
+    underestimates RK4's energy error; neither is a divergence of a passive arm."""
+    robot = load_robot("kinova")
+    res = simulate(
+        robot,
+        Zero(robot.copy()),
+        constant(robot.q_home),
+        duration=2.0,
+        dt=1e-3,
+        raise_on_divergence=False,
+    )
+    assert not res.diverged, res.divergence
+    assert np.abs(res.v).max() > 10.0 * robot.velocity_limit.min()  # it does go that fast

@@ -408,18 +408,25 @@ class EnergyCheck:
     Over the step, E₁ − E₀ + D ≤ tol, where D = ∫ (q̇ᵀBq̇ + f_cᵀ(s∘q̇)) dt is the friction's
     dissipation (Simpson's rule on the step's stages; 0 without friction) and
 
-        tol = 10⁻¹² · (T + |V| + m g · 1 m) + 2 ε_h + |D_Simpson − D_trapezoid|,
+        tol = 10⁻¹² · (T + |V| + m g · 1 m) + 2 ε_h + |D_Simpson − D_trapezoid|
+              + 10⁻⁶ · (T + |V| + m g · 1 m),
 
     the first term rounding at the energy's magnitude (T, V kinetic and potential energy, m the
     arm's mass), ε_h the step's energy error estimated by step doubling (|E(x_h) − E(x_h/2,h/2)|
     · 2ᵖ/(2ᵖ − 1), p the method's order; computed only when E₁ − E₀ + D exceeds the other two
-    terms, the last being the uncertainty of the quadrature of D, 0 without friction). The energy
+    terms, the third being the uncertainty of the quadrature of D, 0 without friction; the last
+    a floor below which a one-step gain is integration error, not divergence). The energy
     also may not grow in a step whose estimated error ε_h exceeds 10⁻⁴ of the energy scale: such a
     step is too coarse to tell integration error from a genuine gain.
     """
 
     rel_round = 1e-12
     coarse = 1e-4
+    #: a gain below this fraction of the energy scale in one step is never a divergence: far from
+    #: its asymptotic regime (a light wrist spinning at 300 rad/s, ω·h ≈ 0.3) step doubling
+    #: underestimates RK4's error ~20× (kinova's free fall at 1 ms gains 7e-8 of its energy in
+    #: one step, estimated 4e-9); a genuine instability gains orders of magnitude more
+    floor = 1e-6
 
     def __init__(self, sim: Any, step: Callable, order: int, friction: JointFriction | None):
         self.sim = sim
@@ -472,7 +479,7 @@ class EnergyCheck:
             + (f", {gain:.3e} J with the dissipation {D:.3e} J" if fr is not None else "")
             + ") in a step with no input power"
         )
-        if gain > tol + 2.0 * eps + dD:
+        if gain > tol + 2.0 * eps + dD + self.floor * scale:
             raise SimulationDiverged(
                 t + h, x1, f"{where}; the step's integration error is only ≈ {eps:.3e} J"
             )

@@ -525,7 +525,8 @@ class _Monitor:
         self.model, self.data = plant.model, plant.data
         self.check_M = not getattr(plant, "physical", False)
         vlim = plant.velocity_limit
-        self.vmax = np.where(np.isfinite(vlim), check.velocity_margin * vlim, check.max_abs_v)
+        with np.errstate(over="ignore"):  # a pin.Model's "no limit" is the largest float
+            self.vmax = np.where(np.isfinite(vlim), check.velocity_margin * vlim, check.max_abs_v)
         # |x_i| <= bound_i for every entry ⇔ finite and within every bound (NaN compares False;
         # an infinite bound is replaced by the largest float so that ±inf still fails).
         bound = np.concatenate(
@@ -544,7 +545,7 @@ class _Monitor:
         """Raise SimulationDiverged if x is out of bounds (called once per step);
         ``passive`` = (t0, h, k, x0, x_mid) of a step with no input power, else None."""
         if _count_nonzero(np.abs(x) <= self.bound) != self.nx:
-            self._diagnose(t, x)
+            self._diagnose(t, x, passive is not None)
         if self.check_M:
             M = pin.crba(self.model, self.data, x[: self.n])
             M = np.triu(M) + np.triu(M, 1).T
@@ -558,8 +559,12 @@ class _Monitor:
             # plant hook: the energy balance of the passive step (thesis_ctl.plant.EnergyCheck)
             self.energy_check(passive[0], passive[1], passive[2], passive[3], x, passive[4])
 
-    def _diagnose(self, t: float, x: np.ndarray) -> None:
-        """The bound checks one by one, in order, raising on the first that fails."""
+    def _diagnose(self, t: float, x: np.ndarray, passive: bool = False) -> None:
+        """The bound checks one by one, in order, raising on the first that fails.
+
+        The velocity bound is skipped in a step with no input power: a passive arm may really
+        fall faster than its rated speed (a free fall is no divergence); there the energy
+        balance of the step is the check that catches a numerical blow-up."""
         n = self.n
         if not np.all(np.isfinite(x)):
             bad = np.flatnonzero(~np.isfinite(x))
@@ -569,7 +574,7 @@ class _Monitor:
         if np.abs(q).max(initial=0.0) > self.check.max_abs_q:
             raise SimulationDiverged(t, x, f"|q| > {self.check.max_abs_q:g}")
         over = np.flatnonzero(np.abs(v) > self.vmax)
-        if len(over):
+        if len(over) and not passive:
             i = int(over[0])
             raise SimulationDiverged(
                 t,
