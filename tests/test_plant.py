@@ -422,3 +422,19 @@ def test_kinova_free_fall_for_two_seconds_is_not_flagged():
     )
     assert not res.diverged, res.divergence
     assert np.abs(res.v).max() > 10.0 * robot.velocity_limit.min()  # it does go that fast
+
+
+def test_light_viscous_damping_takes_the_explicit_path_and_agrees_with_etdrk4(monkeypatch):
+    """Panda's 0.003 N·m·s: far from stiff, so RK4 with −Bq̇ in its stages; the same run by the
+    exact-in-damping ETDRK4 step agrees to integration accuracy."""
+    import thesis_ctl.plant as plant_mod
+
+    robot = load_robot("panda")
+    kw = dict(duration=0.5, dt=1e-3, q0=robot.q_home, v0=np.zeros(robot.n))
+    fast = simulate(robot, Zero(robot.copy()), constant(robot.q_home), **kw)
+    assert fast.meta["plant"]["damping_scheme"].startswith("explicit RK4")
+    monkeypatch.setattr(plant_mod, "EXPLICIT_DAMPING_LIMIT", -1.0)
+    exact = simulate(robot, Zero(robot.copy()), constant(robot.q_home), **kw)
+    assert exact.meta["plant"]["damping_scheme"].startswith("ETDRK4")
+    np.testing.assert_allclose(fast.q, exact.q, rtol=0, atol=1e-7)  # measured 1.1e-9
+    assert np.abs(fast.q - constant(robot.q_home)(0.0)[0]).max() > 1e-2  # it did fall

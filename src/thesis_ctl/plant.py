@@ -428,11 +428,15 @@ class EnergyCheck:
     #: one step, estimated 4e-9); a genuine instability gains orders of magnitude more
     floor = 1e-6
 
-    def __init__(self, sim: Any, step: Callable, order: int, friction: JointFriction | None):
+    def __init__(
+        self, sim: Any, step: Callable, order: int, friction: JointFriction | _Viscous | None
+    ):
         self.sim = sim
         self.step = step
         self.order = order
         self.friction = friction
+        #: the friction whose stick/slip modes a step doubling must hold (None: no modes)
+        self.modes = friction if isinstance(friction, JointFriction) else None
         self.doublings = 0
         self._mg: tuple[Any, float] = (None, 0.0)
 
@@ -494,7 +498,7 @@ class EnergyCheck:
     def _error(self, t, h, k, x0, x1) -> float:
         """Energy error of the step by step doubling (the mode of friction held)."""
         self.doublings += 1
-        fr = self.friction
+        fr = self.modes
         saved = None
         if fr is not None:  # the step's own mode (finish() has set the next one)
             saved = (fr.s, fr.fs, fr.stuck, fr.pending)
@@ -540,6 +544,38 @@ def friction_step(fr: JointFriction, euler: bool) -> Callable:
     return step
 
 
+#: dt·λmax(M⁻¹B) up to which viscous damping is integrated by the plain RK4 stages: RK4's
+#: stability interval on the negative real axis is 2.78; at 0.1 the damping's local error
+#: (ρ⁵/120 of the damped mode) is far below the rigid part's
+EXPLICIT_DAMPING_LIMIT = 0.1
+
+
+def damping_stiffness(plant: Any, b: np.ndarray, dt: float, n_samples: int = 16) -> float:
+    """dt · max λ(M(q)⁻¹ B) over the home posture and ``n_samples`` seeded postures."""
+    rng = np.random.default_rng(0)
+    lo = np.where(np.isfinite(plant.lower), plant.lower, -np.pi)
+    hi = np.where(np.isfinite(plant.upper), plant.upper, np.pi)
+    postures = [plant.q_home] + [rng.uniform(lo, hi) for _ in range(n_samples)]
+    sb = np.sqrt(b)
+    worst = 0.0
+    for q in postures:
+        Minv = np.linalg.inv(plant.M(q))
+        worst = max(worst, float(np.linalg.eigvalsh(sb[:, None] * Minv * sb[None, :])[-1]))
+    return dt * worst
+
+
+class _Viscous:
+    """The dissipation rate q̇ᵀBq̇ of viscous-only damping (for the energy check)."""
+
+    def __init__(self, b: np.ndarray):
+        self.b = b
+        self.n = len(b)
+
+    def dissipation_rate(self, x: np.ndarray) -> float:
+        v = x[self.n : 2 * self.n]
+        return float(v @ (self.b * v))
+
+
 def attach(
     sim: Any,
     plant: Any,
@@ -549,8 +585,13 @@ def attach(
     torque_limits: bool,
     method: str,
     rel_round: float,
+    dt: float,
 ) -> dict:
     """Wire the plant's friction, saturation and energy check into the simulator's loop ``sim``.
+
+    Viscous damping without Coulomb friction whose stiffness dt·λmax(M⁻¹B) is at most
+    :data:`EXPLICIT_DAMPING_LIMIT` (the Panda's 0.003 N·m·s) enters the plain RK4 stages; stiff
+    damping (z1, xarm7) or any Coulomb friction takes the ETDRK4 / stick-slip step.
 
     Sets ``sim.plant_acceleration`` (the plant's forward dynamics, with friction), ``sim.calc``
     (the law, saturated), ``sim.friction`` (None for an ideal plant), ``sim.saturation`` and
@@ -580,6 +621,28 @@ def attach(
             )
         sat = TorqueSaturation(sim.calc, np.asarray(plant.effort_limit, dtype=float))
         sim.calc = sat
+    if fr is not None and not np.any(fr.coulomb) and method != "euler":
+        rho = damping_stiffness(plant, fr.b, dt)
+        if rho <= EXPLICIT_DAMPING_LIMIT:
+            # viscous damping only, and far inside RK4's stability region: −B q̇ enters the
+            # plain RK4 stages (4th order like the rigid part), no modal step needed
+            b = fr.b
+            aba = pin.aba
+
+            def damped_acceleration(q, v, u):
+                return aba(sim.model, sim.data, q, v, u - b * v)
+
+            sim.plant_acceleration = damped_acceleration
+            check = EnergyCheck(sim, rk4_step, 4, _Viscous(b))
+            check.rel_round = rel_round
+            sim.monitor.energy_check = check
+            sim.saturation = sat
+            return {
+                **fr.describe(),
+                "friction": True,
+                "damping_scheme": f"explicit RK4 (dt·λmax(M⁻¹B) = {rho:.3g})",
+                "torque_limits": None if sat is None else sat.summary()["limit"],
+            }
     if fr is not None:
         fr_aba = fr.aba
 
@@ -598,5 +661,6 @@ def attach(
     return {
         "friction": fr is not None,
         **(fr.describe() if fr is not None else {}),
+        **({"damping_scheme": "ETDRK4 (exact in the damping)"} if fr is not None else {}),
         "torque_limits": None if sat is None else sat.summary()["limit"],
     }

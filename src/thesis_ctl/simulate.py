@@ -256,6 +256,7 @@ def simulate(
         torque_limits=torque_limits,
         method=opts.method,
         rel_round=check.energy_tol,
+        dt=dt,
     )
     # --- end plant hook ---
     every = int(opts.record_every)
