@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from thesis_ctl.controllers.adaptive import AdaptiveController, generic_pd, mid_range_mass
+from thesis_ctl.controllers.adaptive import AdaptiveController
 from thesis_ctl.controllers.base import Gain, norm
 from thesis_ctl.controllers.dynamics import estimated_mass_matrix
 from thesis_ctl.errors import ConfigError
@@ -119,8 +119,9 @@ class AccelFeedback(AdaptiveController):
 
     @classmethod
     def generic_gains(cls, robot):
-        kp, kd = generic_pd(robot)
-        return {"K1": kp, "K2": kd, "K3": 0.01 * mid_range_mass(robot), "eps0": 0.1, "kg": 1.0}
+        from thesis_ctl.tuning.design import law_gains
+
+        return law_gains(cls.id, robot)  # K1 = ω²D, K2 = 2ζωD, K3 = 0.01D, k_g from τ_a
 
     def setup(self):
         self._k1 = self.gains["K1"]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from thesis_ctl.controllers.adaptive import AdaptiveController, generic_pd
+from thesis_ctl.controllers.adaptive import AdaptiveController
 from thesis_ctl.controllers.base import Gain, norm
 
 __all__ = ["Berghuis"]
@@ -50,8 +50,9 @@ class Berghuis(AdaptiveController):
 
     @classmethod
     def generic_gains(cls, robot):
-        kp, kd = generic_pd(robot)
-        return {"K1": kp, "K2": kd, "lambda0": 0.5, "kg": 1.0}
+        from thesis_ctl.tuning.design import law_gains
+
+        return law_gains(cls.id, robot)  # K1 = ω²D, K2 = 2ζωD, λ₀ = 0.5, k_g from τ_a
 
     def setup(self):
         self._k1 = self.gains["K1"]

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from thesis_ctl.controllers.adaptive import generic_pd
 from thesis_ctl.controllers.base import Controller, Gain
 
 __all__ = ["ComputedTorque", "PDGravity"]
@@ -30,8 +29,9 @@ class PDGravity(Controller):
 
     @classmethod
     def generic_gains(cls, robot):
-        kp, kd = generic_pd(robot)
-        return {"Kp": kp, "Kd": kd}
+        from thesis_ctl.tuning.design import law_gains
+
+        return law_gains(cls.id, robot)  # K_p = ω²D, K_d = 2ζωD
 
     def setup(self):
         self._kp = self.gains["Kp"]
@@ -66,7 +66,9 @@ class ComputedTorque(Controller):
 
     @classmethod
     def generic_gains(cls, robot):
-        return {"Kp": 100.0, "Kd": 20.0}
+        from thesis_ctl.tuning.design import law_gains
+
+        return law_gains(cls.id, robot)  # K_p = ω², K_d = 2ζω (M̂ multiplies them)
 
     def setup(self):
         self._kp = self.gains["Kp"]

@@ -11,7 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from thesis_ctl.controllers.adaptive import AdaptiveController, generic_pd
+from thesis_ctl.controllers.adaptive import AdaptiveController
 from thesis_ctl.controllers.base import Gain, norm
 
 __all__ = ["Compensator1", "Compensator2", "Compensator3"]
@@ -139,8 +139,9 @@ class Compensator1(_Compensator):
 
     @classmethod
     def generic_gains(cls, robot):
-        _, kd = generic_pd(robot)
-        return {"lambda0": 5.0, "lambda01": 0.5, "K2": kd, "sigma": kd, "kg": 1.0}
+        from thesis_ctl.tuning.design import law_gains
+
+        return law_gains(cls.id, robot)  # λ₀ = ω/4, K2 = σ = 2ζωD, k_g from τ_a
 
     def _signals(self, q, v, ref):
         r, rd, _ = ref
@@ -236,8 +237,9 @@ class Compensator2(_Compensator):
 
     @classmethod
     def generic_gains(cls, robot):
-        kp, kd = generic_pd(robot)
-        return {"lambda0": 0.5, "lambda01": 0.5, "K1": kp, "K2": kd, "sigma": kd, "kg": 1.0}
+        from thesis_ctl.tuning.design import law_gains
+
+        return law_gains(cls.id, robot)  # K1 = ω²D, K2 = σ = 2ζωD, k_g from τ_a
 
     def _signals(self, q, v, ref):
         r, rd, _ = ref
@@ -336,8 +338,9 @@ class Compensator3(_Compensator):
 
     @classmethod
     def generic_gains(cls, robot):
-        kp, kd = generic_pd(robot)
-        return {"lambda0": 0.5, "K1": kp, "K2": kd, "sigma": kd, "kg": 1.0}
+        from thesis_ctl.tuning.design import law_gains
+
+        return law_gains(cls.id, robot)  # K1 = ω²D, K2 = σ = 2ζωD, k_g from τ_a
 
     def _signals(self, q, v, ref):
         r, rd, _ = ref

@@ -1,0 +1,168 @@
+"""Every fixed-base arm example-robot-data ships × every law × θ̂(0): does each run converge?
+
+Usage::
+
+    python scripts/arm_matrix.py [--duration 3] [--theta0 zero half] [--workers 2]
+                                 [--arms ur5 panda] [--laws pd_gravity ...] [--write docs/arms.md]
+
+The arms are found from example-robot-data's loader (:func:`thesis_ctl.loading.arm_names`), not
+a hand list. Each run uses the law's default gains (printed on the thesis arms, designed from the
+arm's bounds elsewhere) and the step :func:`thesis_ctl.tuning.safe_dt` gives (``--dt`` forces one
+step), on the default ``sines`` reference. A cell is the worst-joint tracking error
+max_t |e_i| / max_t |r_i| in %, ``DIV@t`` for a divergence, ``ERR`` for a run that raised.
+Targets (issue 11): no divergence (``accel_printed`` exempt), worst joint ≤ 10 % (``pd_gravity``
+≤ 30 %). With ``--write`` the table replaces the block between the matrix markers of that file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from thesis_ctl.experiments import RunSpec, run_many
+
+EXEMPT = {"accel_printed"}
+LIMIT_PCT = {"pd_gravity": 30.0}
+DEFAULT_LIMIT = 10.0
+BEGIN, END = "<!-- arm-matrix:begin -->", "<!-- arm-matrix:end -->"
+
+
+MAX_JOINTS = 10  # more joints: a multi-limb body (e.g. "alex" upper bodies), not one arm
+
+
+def fixed_base_arms() -> list[str]:
+    """example-robot-data names that load as fixed-base arms with 1..MAX_JOINTS joints.
+
+    Names whose model is identical to an earlier one (same inertial parameters, position and
+    velocity limits, e.g. ``panda_collision`` = ``panda``) are dropped.
+    """
+    import hashlib
+
+    import numpy as np
+
+    from thesis_ctl.errors import ThesisCtlError
+    from thesis_ctl.loading import example_robot_data_names, load_robot
+
+    out, seen = [], set()
+    for name in example_robot_data_names():
+        try:
+            robot = load_robot(name)
+        except ThesisCtlError:
+            continue
+        if not 0 < robot.n <= MAX_JOINTS:
+            continue
+        h = hashlib.sha1()
+        for a in (robot.parameters(), robot.lower, robot.upper, robot.model.velocityLimit):
+            h.update(np.asarray(a, dtype=float).tobytes())
+        if h.digest() not in seen:
+            seen.add(h.digest())
+            out.append(name)
+    return out
+
+
+def step_for(arm: str, law: str) -> float:
+    """The step the CLI would use: :func:`thesis_ctl.tuning.safe_dt` of the default law."""
+    from thesis_ctl.controllers import make
+    from thesis_ctl.experiments import cached_robot
+
+    try:
+        from thesis_ctl.tuning import safe_dt
+    except ImportError:  # before the tuning module (the "before" matrix)
+        from thesis_ctl.controllers import get
+
+        return get(law).recommended_dt
+    return safe_dt(make(law, cached_robot(arm).copy()))
+
+
+def verdict(law: str, status: str, worst: float | None) -> bool:
+    if law in EXEMPT:
+        return True
+    if status != "ok" or worst is None:
+        return False
+    return worst <= LIMIT_PCT.get(law, DEFAULT_LIMIT)
+
+
+def main(argv: list[str] | None = None) -> int:
+    from thesis_ctl.controllers import REGISTRY
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--arms", nargs="*", help="arm names (default: every fixed-base arm)")
+    ap.add_argument("--laws", nargs="*", help="law ids (default: every registered law)")
+    ap.add_argument("--theta0", nargs="*", default=["zero", "half"])
+    ap.add_argument("--duration", type=float, default=3.0)
+    ap.add_argument("--dt", type=float, default=None, help="force one step (default: safe_dt)")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--write", type=Path, default=None, help="markdown file to put the table in")
+    args = ap.parse_args(argv)
+
+    arms = args.arms or fixed_base_arms()
+    laws = args.laws or list(REGISTRY)
+    t0 = time.perf_counter()
+    specs = []
+    for arm in arms:
+        for law in laws:
+            dt = args.dt or step_for(arm, law)
+            for th in args.theta0:
+                specs.append(
+                    RunSpec(
+                        key=f"{arm}/{law}/{th}",
+                        robot=arm,
+                        law=law,
+                        trajectory=None,
+                        duration=args.duration,
+                        dt=dt,
+                        theta0=th,
+                        record_every=max(1, round(1e-3 / dt)),
+                    )
+                )
+    outcomes = run_many(specs, workers=args.workers, progress=sys.stderr.isatty())
+    wall = time.perf_counter() - t0
+    cells: dict[tuple[str, str], list[str]] = {}
+    passed = total = 0
+    fails: list[str] = []
+    for o in outcomes:
+        s = o.spec
+        worst = None
+        if o.status == "ok":
+            worst = max(o.metrics["tracking_error_pct"])
+            txt = f"{worst:.3g}"
+        elif o.status == "diverged":
+            txt = f"DIV@{(o.divergence or {}).get('t', float('nan')):.2g}"
+        else:
+            txt = "ERR"
+        ok = verdict(s.law, o.status, worst)
+        total += 1
+        passed += ok
+        if not ok:
+            fails.append(f"{s.key}: {txt}" + (f" ({o.error.splitlines()[0]})" if o.error else ""))
+        cells.setdefault((s.law, s.robot), []).append(txt if ok else f"**{txt}**")
+    header = "| law | " + " | ".join(arms) + " |"
+    lines = [header, "|" + "---|" * (len(arms) + 1)]
+    for law in laws:
+        row = [" / ".join(cells.get((law, a), [])) for a in arms]
+        lines.append(f"| {law} | " + " | ".join(row) + " |")
+    cmd = "python scripts/arm_matrix.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    summary = (
+        f"{passed} of {total} runs meet the target ({len(arms)} arms × {len(laws)} laws × "
+        f"θ̂(0) ∈ {{{', '.join(args.theta0)}}}, {args.duration:g} s; {wall:.0f} s wall time with "
+        f"{args.workers} workers). Cells: worst-joint tracking error in % per θ̂(0) "
+        f"({' / '.join(args.theta0)}); bold: misses the target."
+    )
+    table = "\n".join([f"`{cmd.strip()}`", "", summary, "", *lines])
+    print(table)
+    if fails:
+        print("\nmisses:\n  " + "\n  ".join(fails), file=sys.stderr)
+    if args.write is not None:
+        text = args.write.read_text() if args.write.exists() else f"{BEGIN}\n{END}\n"
+        if BEGIN not in text:
+            text += f"\n{BEGIN}\n{END}\n"
+        head, rest = text.split(BEGIN, 1)
+        _, tail = rest.split(END, 1)
+        args.write.write_text(f"{head}{BEGIN}\n{table}\n{END}{tail}")
+    return 0 if passed == total else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,201 @@
+"""The thesis's sufficient conditions of a law, evaluated with its gains and the arm's bounds
+(issue 11, item 3).
+
+Each :class:`Condition` is one inequality ``lhs > rhs`` (or ≥) of the law's appendix, with both
+sides as numbers from the gains and :func:`~thesis_ctl.tuning.arm_bounds`, the margin
+``lhs − rhs``, whether it holds, and whether any gain could satisfy it (``satisfiable``: False
+when the inequality is impossible whatever the gains, e.g. the printed 4.37a). The bounds are
+sampled estimates (see :mod:`thesis_ctl.tuning.bounds`), so "holds" means "holds over the
+sampled box with the bounds' margin".
+
+Encoded: the positivity of Whitcomb's and the acceleration law's Lyapunov function (3.11, the
+premise of A1); A3's bounds of the bounded form; A4's uncertainty bound ρ ≥ ‖r̈ − ẋ₂‖ (through
+the φ coefficients), the printed 4.37a and its corrected form; A5's corrected a5.13. Other laws
+report none (``conditions`` returns an empty list and says so in the CLI): their appendix
+conditions involve quantities (α₁, r_m, ...) the thesis does not define from the model alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from thesis_ctl.controllers.base import Controller
+from thesis_ctl.tuning.bounds import ArmBounds, arm_bounds
+
+__all__ = ["Condition", "conditions"]
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One sufficient condition: ``lhs`` (≥ or >) ``rhs``."""
+
+    name: str
+    source: str
+    inequality: str
+    lhs: float
+    rhs: float
+    holds: bool
+    satisfiable: bool = True
+    note: str = ""
+
+    @property
+    def margin(self) -> float:
+        return self.lhs - self.rhs
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["margin"] = self.margin
+        return d
+
+
+def _vec(g, n: int) -> np.ndarray:
+    a = np.asarray(g, dtype=float)
+    if a.ndim == 2:
+        a = np.diag(a)
+    return np.broadcast_to(a, (n,)).astype(float)
+
+
+def _cond(name, source, ineq, lhs, rhs, *, strict=True, satisfiable=True, note=""):
+    lhs, rhs = float(lhs), float(rhs)
+    holds = lhs > rhs if strict else lhs >= rhs
+    return Condition(name, source, ineq, lhs, rhs, bool(holds), satisfiable, note)
+
+
+def _whitcomb(law: Controller, b: ArmBounds) -> list[Condition]:
+    k1 = _vec(law.gains["K1"], law.n)
+    eps0 = float(law.gains["eps0"])
+    return [
+        _cond(
+            "V positive definite",
+            "3.11 (premise of A1)",
+            "λm(K1) > ε0²·λM(M)",
+            k1.min(),
+            eps0**2 * b.lam_max,
+            note="[[K1, εM], [εM, M]] > 0 ⇔ K1 − ε²M > 0, ε ≤ ε0",
+        )
+    ]
+
+
+def _bounded(law: Controller, b: ArmBounds) -> list[Condition]:
+    from thesis_ctl.controllers.proposed_adaptive import dynamics_bounds
+
+    rows = dynamics_bounds(law.robot)
+    out = []
+    for j, (name, what) in enumerate(
+        (("M_M", "max‖M(q)[i,:]‖"), ("C_M", "row Coriolis bound"), ("G_M", "max|g_i(q)|"))
+    ):
+        lim = _vec(law.gains[name], law.n)
+        ratio = lim / np.maximum(rows[:, j], 1e-300)
+        i = int(np.argmin(ratio))
+        out.append(
+            _cond(
+                f"{name} bounds the model",
+                "A3 (3.39–3.43)",
+                f"{name}[i] ≥ {what} (worst joint {i + 1})",
+                lim[i],
+                rows[i, j],
+                strict=False,
+            )
+        )
+    return out
+
+
+def _observer_a4(law: Controller, b: ArmBounds) -> list[Condition]:
+    g = law.gains
+    lam = _vec(g["Lam"], law.n)
+    k2 = _vec(g["K2"], law.n)
+    out = []
+    if "sigma12" in g:
+        minv = b.minv_max
+        out += [
+            _cond(
+                "ρ covers M⁻¹τ",
+                "A4 (a4.8), 4.28",
+                "σ12 ≥ ‖M⁻¹‖ = 1/λmin(M)",
+                g["sigma12"],
+                minv,
+                strict=False,
+                note="ρ ≥ ‖r̈ − ẋ2‖ with ẋ2 = M⁻¹(τ − C(q, q̇)q̇ − g)",
+            ),
+            _cond(
+                "ρ covers M⁻¹g",
+                "A4 (a4.8), 4.28",
+                "σ11 ≥ max‖M⁻¹g‖ (free-fall acceleration)",
+                g["sigma11"],
+                b.a_g_max,
+                strict=False,
+            ),
+            _cond(
+                "ρ covers M⁻¹C(q, q̇)q̇",
+                "A4 (a4.8), 4.28",
+                "σ01 ≥ k_C/λmin(M) (with q̇ ≈ ṙ on the patch)",
+                g["sigma01"],
+                b.k_c * minv,
+                strict=False,
+            ),
+        ]
+    out.append(
+        _cond(
+            "printed 4.37a",
+            "4.37a (A4)",
+            "λm(K2) > λM(K2)(1 + 1/(2λm(Λ)))",
+            k2.min(),
+            k2.max() * (1.0 + 1.0 / (2.0 * lam.min())),
+            satisfiable=False,
+            note="λm(K2) ≤ λM(K2) and 1 + 1/2Λ > 1: no gains satisfy it (errata C14)",
+        )
+    )
+    out.append(
+        _cond(
+            "corrected 4.37a",
+            "A4 (a4.18), errata C14",
+            "λm(Λ) > 1/4",
+            lam.min(),
+            0.25,
+        )
+    )
+    return out
+
+
+def _observer_a5(law: Controller, b: ArmBounds) -> list[Condition]:
+    g = law.gains
+    n = law.n
+    k, lam = _vec(g["K2"], n), _vec(g["Lam"], n)
+    mu = _vec(g["Lam2"], n) / _vec(g["Lam1"], n)
+    gam = _vec(g["Gamma_e"], n)
+    lhs = k * mu * (lam - 0.25)
+    rhs = gam**2 / 4.0
+    i = int(np.argmin(lhs - rhs))
+    return [
+        c
+        for c in _observer_a4(law, b)
+        if not c.name.startswith("printed")
+    ] + [
+        _cond(
+            "corrected a5.13",
+            "A5 (a5.13), errata C15",
+            f"K2ᵢ·μᵢ·(Λᵢ − ¼) > Γeᵢ²/4, μ = Λ2/Λ1 (worst joint {i + 1})",
+            lhs[i],
+            rhs[i],
+        )
+    ]
+
+
+_TABLE = {
+    "whitcomb": _whitcomb,
+    "accel": _whitcomb,
+    "accel_printed": _whitcomb,
+    "bounded": _bounded,
+    "canudas_adaptive": _observer_a4,
+    "observer_uncertainty": _observer_a4,
+    "observer_tracking": _observer_a5,
+}
+
+
+def conditions(law: Controller, bounds: ArmBounds | None = None) -> list[Condition]:
+    """The encoded sufficient conditions of ``law`` (module docstring), evaluated."""
+    b = bounds if bounds is not None else arm_bounds(law.robot)
+    fn = _TABLE.get(law.id)
+    return fn(law, b) if fn is not None else []

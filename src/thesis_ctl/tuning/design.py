@@ -1,0 +1,153 @@
+"""Gains from the arm's bounds and a few named design targets (issue 11, item 2).
+
+One place for the formulas every law's ``generic_gains`` calls. The targets a control engineer
+thinks in (:class:`DesignTargets`):
+
+* ``bandwidth`` ω (rad/s) of the position loop and its ``damping`` ratio ζ;
+* ``observer_ratio``: how much faster than ω the observer converges;
+* ``adaptation_time`` τ_a (s): the time constant of the fastest adaptation mode.
+
+**Design inertia.** The PD-type laws multiply their gains by nothing: the closed loop is
+M(q)ë + K_d ė + K_p e ≈ 0, with modes eig(M⁻¹K). A diagonal K = k·D puts them at k·eig(M⁻¹D).
+We take D = diag M(q_home). No diagonal D makes all modes equal: over the sampled box,
+eig(M⁻¹D) spans [0.067, 33] on xarm7, [0.13, 55] on the Panda, [0.51, 28] on ur10 with this D
+(D = max_q diag M(q): [0.43, 264], [0.44, 138], [0.52, 28]; measured with 50 samples, seed 3).
+The slowest mode sets the tracking, the fastest the step: :func:`~thesis_ctl.tuning.safe_dt`
+follows the fastest, k·max eig(M⁻¹D), not k (eig(M⁻¹ diag M) reaches 74 on a Franka FR3). Where a law multiplies by M̂
+itself (computed torque), its gains are in 1/s² and 1/s and need no inertia.
+
+**Adaptation gain.** With S the sliding variable and Y the regressor, the adaptive laws' error
+system is M Ṡ = −K S + Y θ̃, θ̃̇ = −k_g Yᵀ S; for a slow θ̃ its rate is k_g·λ(Yᵀ K⁻¹ Y). We take
+the scalar k_g = 1 / (τ_a · max λ_max(Yᵀ K⁻¹ Y)) over the sampled configurations, Y evaluated
+with unit-scale reference velocity and acceleration: the fastest adaptation mode is 1/τ_a.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from thesis_ctl.robot import Robot
+from thesis_ctl.tuning.bounds import arm_bounds, sample_configurations
+
+__all__ = [
+    "DEFAULT_TARGETS",
+    "DesignTargets",
+    "adaptation_gain",
+    "design_inertia",
+    "pd_gains",
+]
+
+
+@dataclass(frozen=True)
+class DesignTargets:
+    """Named design targets (see the module docstring)."""
+
+    bandwidth: float = 20.0
+    damping: float = 1.0
+    observer_ratio: float = 5.0
+    adaptation_time: float = 0.005
+
+
+DEFAULT_TARGETS = DesignTargets()
+
+
+def design_inertia(robot: Robot) -> np.ndarray:
+    """D = diag M(q_home), floored at 10⁻³ of its largest entry (n,)."""
+    d = np.diag(arm_bounds(robot).m_home).copy()
+    return np.maximum(d, 1e-3 * max(float(d.max()), 1e-9))
+
+
+def pd_gains(
+    robot: Robot, targets: DesignTargets = DEFAULT_TARGETS
+) -> tuple[np.ndarray, np.ndarray]:
+    """(K_p, K_d) = (ω² D, 2ζω D) as vectors (n,): the diagonal gains of a PD-type law."""
+    d = design_inertia(robot)
+    w, z = targets.bandwidth, targets.damping
+    return w * w * d, 2.0 * z * w * d
+
+
+_KG_CACHE: dict[bytes, float] = {}
+
+
+def adaptation_gain(
+    robot: Robot,
+    k: np.ndarray,
+    targets: DesignTargets = DEFAULT_TARGETS,
+    *,
+    parameterization: str = "auto",
+    n_samples: int = 20,
+) -> float:
+    """Scalar k_g = 1 / (τ_a · max_q λ_max(Yᵀ K⁻¹ Y)) (module docstring).
+
+    Parameters
+    ----------
+    robot
+        The controller's model.
+    k
+        The diagonal gain on S (n,), e.g. K_2 of Whitcomb's law.
+    targets
+        ``adaptation_time`` τ_a is used.
+    parameterization
+        The law's parameterization spec (its regressor Y).
+    n_samples
+        Sampled configurations (plus home and centre); each with two seeded unit-scale
+        reference (ṙ, r̈) pairs.
+    """
+    from thesis_ctl.parameters import make_parameterization
+
+    k = np.broadcast_to(np.asarray(k, dtype=float), (robot.n,))
+    key = robot.parameters().tobytes() + k.tobytes() + parameterization.encode()
+    if key not in _KG_CACHE:
+        param = make_parameterization(robot, parameterization)
+        rng = np.random.default_rng(1)
+        worst = 0.0
+        for q in sample_configurations(robot, n_samples, 0):
+            for _ in range(2):
+                vr, ar = rng.uniform(-1.0, 1.0, (2, robot.n))
+                Y, _ = param.regress(q, vr, vr, ar)
+                G = Y.T @ (Y / k[:, None])
+                worst = max(worst, float(np.linalg.eigvalsh(G)[-1]))
+        _KG_CACHE[key] = worst
+    worst = _KG_CACHE[key]
+    return 1.0 / (targets.adaptation_time * worst) if worst > 0 else 1.0
+
+
+# ------------------------------------------------------------------------------ per law
+def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGETS) -> dict:
+    """The generic gains of a law on ``robot`` (an arm the thesis prints none for).
+
+    The thesis symbols follow from ω, ζ, τ_a and the design inertia D (module docstring):
+
+    * PD-type position/velocity gains (pd_gravity K_p/K_d, whitcomb/berghuis/accel/compensator
+      K1/K2, the compensators' and bounded's σ): K1 = ω²D, K2 = 2ζωD, σ = K2;
+    * computed torque and [8]'s K1/K2 inside M̂[·]: K_p = ω², K_d = 2ζω (1/s², 1/s);
+    * adaptation k_g / Γ⁻¹: :func:`adaptation_gain` with the law's K on S;
+    * the dimensionless cross-term weights stay as before (ε₀ = 0.1, λ₀ = λ₀₁ = 0.5;
+      compensator 1's virtual-reference λ₀ = ω/4, 5 1/s at ω = 20);
+    * accel's K3 = 0.01 D (a light acceleration feedback, as the thesis's first setting).
+    """
+    kp, kd = pd_gains(robot, targets)
+    w, z = targets.bandwidth, targets.damping
+    lam = 0.25 * w
+    kg = adaptation_gain(robot, kd, targets)
+    d = design_inertia(robot)
+    if law_id == "pd_gravity":
+        return {"Kp": kp, "Kd": kd}
+    if law_id == "computed_torque":
+        return {"Kp": w * w, "Kd": 2.0 * z * w}
+    if law_id == "whitcomb":
+        return {"K1": kp, "K2": kd, "eps0": 0.1, "kg": kg}
+    if law_id == "berghuis":
+        return {"K1": kp, "K2": kd, "lambda0": 0.5, "kg": kg}
+    if law_id in ("accel", "accel_printed"):
+        return {"K1": kp, "K2": kd, "K3": 0.01 * d, "eps0": 0.1, "kg": kg}
+    if law_id == "compensator1":
+        return {"lambda0": lam, "lambda01": 0.5, "K2": kd, "sigma": kd, "kg": kg}
+    if law_id in ("compensator2", "compensator3"):
+        out = {"lambda0": 0.5, "K1": kp, "K2": kd, "sigma": kd, "kg": kg}
+        if law_id == "compensator2":
+            out["lambda01"] = 0.5
+        return out
+    raise KeyError(law_id)
