@@ -19,9 +19,10 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from thesis_ctl.experiments import RunSpec, run_many
+from thesis_ctl.experiments import RunSpec, run_one
 
 EXEMPT = {"accel_printed"}
 LIMIT_PCT = {"pd_gravity": 30.0}
@@ -76,6 +77,28 @@ def step_for(arm: str, law: str) -> float:
     return safe_dt(make(law, cached_robot(arm).copy()))
 
 
+def _cell(job):
+    """Worker: the step of (arm, law), then one run per θ̂(0)."""
+    arm, law, theta0s, duration, dt = job
+    dt = dt or step_for(arm, law)
+    outs = [
+        run_one(
+            RunSpec(
+                key=f"{arm}/{law}/{th}",
+                robot=arm,
+                law=law,
+                trajectory=None,
+                duration=duration,
+                dt=dt,
+                theta0=th,
+                record_every=max(1, round(1e-3 / dt)),
+            )
+        )
+        for th in theta0s
+    ]
+    return dt, outs
+
+
 def verdict(law: str, status: str, worst: float | None) -> bool:
     if law in EXEMPT:
         return True
@@ -100,24 +123,15 @@ def main(argv: list[str] | None = None) -> int:
     arms = args.arms or fixed_base_arms()
     laws = args.laws or list(REGISTRY)
     t0 = time.perf_counter()
-    specs = []
-    for arm in arms:
-        for law in laws:
-            dt = args.dt or step_for(arm, law)
-            for th in args.theta0:
-                specs.append(
-                    RunSpec(
-                        key=f"{arm}/{law}/{th}",
-                        robot=arm,
-                        law=law,
-                        trajectory=None,
-                        duration=args.duration,
-                        dt=dt,
-                        theta0=th,
-                        record_every=max(1, round(1e-3 / dt)),
-                    )
-                )
-    outcomes = run_many(specs, workers=args.workers, progress=sys.stderr.isatty())
+    jobs = [(arm, law, tuple(args.theta0), args.duration, args.dt) for arm in arms for law in laws]
+    outcomes = []
+    steps: dict[tuple[str, str], float] = {}
+    with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
+        for dt, outs in pool.map(_cell, jobs):
+            outcomes.extend(outs)
+            steps[(outs[0].spec.robot, outs[0].spec.law)] = dt
+            if sys.stderr.isatty():
+                print(f"\r{len(outcomes)}/{len(jobs) * len(args.theta0)}", end="", file=sys.stderr)
     wall = time.perf_counter() - t0
     cells: dict[tuple[str, str], list[str]] = {}
     passed = total = 0
@@ -138,6 +152,8 @@ def main(argv: list[str] | None = None) -> int:
         if not ok:
             fails.append(f"{s.key}: {txt}" + (f" ({o.error.splitlines()[0]})" if o.error else ""))
         cells.setdefault((s.law, s.robot), []).append(txt if ok else f"**{txt}**")
+    for (arm, law), dt in steps.items():
+        cells[(law, arm)].append(f"dt {dt:.2g}")
     header = "| law | " + " | ".join(arms) + " |"
     lines = [header, "|" + "---|" * (len(arms) + 1)]
     for law in laws:
@@ -148,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{passed} of {total} runs meet the target ({len(arms)} arms × {len(laws)} laws × "
         f"θ̂(0) ∈ {{{', '.join(args.theta0)}}}, {args.duration:g} s; {wall:.0f} s wall time with "
         f"{args.workers} workers). Cells: worst-joint tracking error in % per θ̂(0) "
-        f"({' / '.join(args.theta0)}); bold: misses the target."
+        f"({' / '.join(args.theta0)}), then the step used; bold: misses the target."
     )
     table = "\n".join([f"`{cmd.strip()}`", "", summary, "", *lines])
     print(table)

@@ -189,22 +189,9 @@ class CanudasAdaptive(AdaptiveSlidingObserver):
 
     @classmethod
     def generic_gains(cls, robot):
-        _, kd = generic_pd(robot)
-        return {
-            # generic arms: a wider sliding patch (Λ1) and a switching gain Λ2 above the arm's
-            # accelerations, and slow adaptation (light wrist bodies otherwise destabilise it)
-            "K2": kd,
-            "Lam": 5.0,
-            "Lam1": 0.5,
-            "Lam2": 20.0,
-            "Gamma1": 0.001,
-            "Gamma2": 0.0,
-            "Gamma_inv": 0.01,
-            "boundary_layer": 0.0,
-            "sigma0": 1.0,
-            "sigma1": 8.0,
-            "sigma2": 8.0,
-        }
+        from thesis_ctl.tuning.design import law_gains
+
+        return law_gains(cls.id, robot)  # σ1 = max‖M⁻¹g‖, Λ1 = Λ2 = 1 (thesis_ctl.tuning)
 
     def phi(self, x2_hat, tau, ref):
         g = self.gains

@@ -197,19 +197,9 @@ class ObserverUncertainty(AdaptiveSlidingObserver):
 
     @classmethod
     def generic_gains(cls, robot):
-        return {
-            "K2": _generic_k2(robot),
-            "Lam": 5.0,
-            "Lam1": 0.1,
-            "Lam2": 0.1,
-            "Gamma1": 0.001,
-            "Gamma2": 10.0,
-            "Gamma_inv": 1.0,
-            "sigma01": 0.0,
-            "sigma11": 1.0,
-            "sigma12": 0.02,
-            "boundary_layer": 1e-4,
-        }
+        from thesis_ctl.tuning.design import law_gains
+
+        return law_gains(cls.id, robot)  # σ11 = max‖M⁻¹g‖ (A4), Λ1 = Λ2 = 1, K2 as below
 
     def phi(self, x2_hat, tau, ref) -> float:
         """ρ = φ(ṙ, τ) + ‖r̈‖ = σ01‖ṙ‖² + σ11 + σ12‖τ‖ + ‖r̈‖ (4.21c, 4.28, 4.41)."""
@@ -275,10 +265,10 @@ class ObserverTracking(ObserverUncertainty):
 
     @classmethod
     def generic_gains(cls, robot):
-        base = ObserverUncertainty.generic_gains(robot)
+        from thesis_ctl.tuning.design import law_gains
+
         # the corrected a5.13 condition kμ(λ − ¼) > γ²/4 with margin 4 (μ = 1, λ = 5), at most 10
-        k2 = np.asarray(base["K2"], dtype=float)
-        return {**base, "Gamma_e": np.minimum(10.0, np.sqrt(4.75 * k2))}
+        return law_gains(cls.id, robot)
 
     def _setup_parameterization(self, gains):
         spec = self._param_spec

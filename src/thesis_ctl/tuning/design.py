@@ -126,7 +126,13 @@ def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGET
     * adaptation k_g / Γ⁻¹: :func:`adaptation_gain` with the law's K on S;
     * the dimensionless cross-term weights stay as before (ε₀ = 0.1, λ₀ = λ₀₁ = 0.5;
       compensator 1's virtual-reference λ₀ = ω/4, 5 1/s at ω = 20);
-    * accel's K3 = 0.01 D (a light acceleration feedback, as the thesis's first setting).
+    * accel's K3 = 0.01 D (a light acceleration feedback, as the thesis's first setting);
+    * the sliding-observer adaptive laws (A4, A5): σ11 = max‖M⁻¹g‖ (A4's ρ ≥ ‖r̈ − ẋ₂‖ for the
+      free-fall part of ẋ₂: from θ̂(0) = 0 the arm first falls, and a smaller ρ loses the
+      sliding patch), a patch Λ1 = Λ2 = 1 (μ = Λ2Λ1⁻¹ = 1) and a boundary layer 10⁻³ (λ1/w =
+      10³ 1/s, inside a 1 ms RK4 step); K2 = c·diag M limited to 300 1/s as before; Γe of
+      observer_tracking = min(10, √(4.75 K2)) (a5.13 with margin 4); [10]'s law
+      (canudas_adaptive) likewise σ1 = max‖M⁻¹g‖, Λ1 = Λ2 = 1, Γ⁻¹ = 1, boundary layer 10⁻³.
     """
     kp, kd = pd_gains(robot, targets)
     w, z = targets.bandwidth, targets.damping
@@ -150,4 +156,40 @@ def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGET
         if law_id == "compensator2":
             out["lambda01"] = 0.5
         return out
+    if law_id in ("observer_uncertainty", "observer_tracking"):
+        from thesis_ctl.controllers.proposed_observers import _generic_k2
+
+        b = arm_bounds(robot)
+        out = {
+            "K2": _generic_k2(robot),
+            "Lam": 5.0,
+            "Lam1": 1.0,
+            "Lam2": 1.0,
+            "Gamma1": 0.001,
+            "Gamma2": 10.0,
+            "Gamma_inv": 1.0,
+            "sigma01": 0.0,
+            "sigma11": b.a_g_max,
+            "sigma12": 0.02,
+            "boundary_layer": 1e-3,
+        }
+        if law_id == "observer_tracking":
+            out["Gamma_e"] = np.minimum(10.0, np.sqrt(4.75 * np.asarray(out["K2"])))
+        return out
+    if law_id == "canudas_adaptive":
+        from thesis_ctl.controllers.adaptive import generic_pd
+
+        return {
+            "K2": generic_pd(robot)[1],
+            "Lam": 5.0,
+            "Lam1": 1.0,
+            "Lam2": 1.0,
+            "Gamma1": 0.001,
+            "Gamma2": 0.0,
+            "Gamma_inv": 1.0,
+            "boundary_layer": 1e-3,
+            "sigma0": 1.0,
+            "sigma1": arm_bounds(robot).a_g_max,
+            "sigma2": 8.0,
+        }
     raise KeyError(law_id)

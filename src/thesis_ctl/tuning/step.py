@@ -12,7 +12,10 @@ reference, and returns
 For a law with a hard sgn (no boundary layer) the linearisation is taken off the switching
 surface (the observer estimates offset by a small deterministic amount): it captures the linear
 observer and controller modes; the switching itself chatters with amplitude ∝ dt, which no
-eigenvalue describes. With a boundary layer w the saturation's slope λ₁/w is a real, stiff mode
+eigenvalue describes, so for every law with sgn terms (``smooth = False``) the step is then
+confirmed by a probe: a 0.3 s run on the law's own model from θ̂(0) = 0, halving the step (at
+most twice, not below 25 µs) until it does not diverge (if it still does, the step is not the
+cause and the linear-mode step stands). With a boundary layer w the saturation's slope λ₁/w is a real, stiff mode
 and enters (the "λ1·dt/w ≲ 2" rule of the observer laws).
 """
 
@@ -92,6 +95,43 @@ def fastest_mode(law: Controller, *, n_samples: int = 4, seed: int = 0) -> float
 _CACHE: dict[tuple, float] = {}
 
 
+#: length (s) and halvings of the probe run of a discontinuous law
+PROBE_DURATION = 0.3
+PROBE_HALVINGS = 2
+#: the probe does not go below this step
+PROBE_FLOOR = 2.5e-5
+
+
+def _probe(controller: Controller, dt: float, dt_min: float) -> float:
+    """For a law with sgn switching no eigenvalue bounds the step: run it on its own model
+    (plant = model, θ̂(0) = 0, the default reference) for PROBE_DURATION s and halve the step,
+    at most PROBE_HALVINGS times (not below PROBE_FLOOR), until the run does not diverge; if it
+    still diverges the step is not the cause, and the linear-mode step is returned."""
+    from thesis_ctl.experiments import reference_for
+    from thesis_ctl.simulate import simulate
+
+    plant = controller.robot.copy()
+    ref = reference_for(plant)
+    first = dt
+    for _ in range(PROBE_HALVINGS + 1):
+        res = simulate(
+            plant,
+            controller,
+            ref,
+            duration=PROBE_DURATION,
+            dt=dt,
+            theta0="zero",
+            raise_on_divergence=False,
+            record_every=max(1, round(1e-3 / dt)),
+        )
+        if not res.diverged:
+            return dt
+        if dt / 2.0 < max(dt_min, PROBE_FLOOR):
+            break
+        dt = dt / 2.0
+    return first  # a smaller step does not help: the divergence is not the step's
+
+
 def safe_dt(
     controller: Controller, *, margin: float = 2.0, dt_max: float = 1e-3, dt_min: float = 1e-6
 ) -> float:
@@ -128,6 +168,8 @@ def safe_dt(
     lam = fastest_mode(controller)
     dt = dt_max if lam <= 0.0 else min(dt_max, RK4_RADIUS / (margin * lam))
     dt = max(dt_min, dt)
+    if not controller.smooth:
+        dt = _probe(controller, dt, dt_min)
     e = int(np.floor(np.log10(dt))) - 1
     dt = float(f"{np.floor(dt / 10.0**e):.0f}e{e}")
     _CACHE[key] = dt
