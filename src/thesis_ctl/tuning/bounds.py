@@ -96,8 +96,8 @@ class ArmBounds:
 def joint_box(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     """(lower, upper) of the sampled box: the limits, or q_home ± π for an unbounded joint."""
     lo, hi = np.asarray(robot.lower, float), np.asarray(robot.upper, float)
-    free = ~(np.isfinite(lo) & np.isfinite(hi)) | (np.abs(lo) > _UNBOUNDED) | (
-        np.abs(hi) > _UNBOUNDED
+    free = (
+        ~(np.isfinite(lo) & np.isfinite(hi)) | (np.abs(lo) > _UNBOUNDED) | (np.abs(hi) > _UNBOUNDED)
     )
     home = np.asarray(robot.q_home, float)
     return np.where(free, home - np.pi, lo), np.where(free, home + np.pi, hi)

@@ -168,11 +168,7 @@ def _observer_a5(law: Controller, b: ArmBounds) -> list[Condition]:
     lhs = k * mu * (lam - 0.25)
     rhs = gam**2 / 4.0
     i = int(np.argmin(lhs - rhs))
-    return [
-        c
-        for c in _observer_a4(law, b)
-        if not c.name.startswith("printed")
-    ] + [
+    return [c for c in _observer_a4(law, b) if not c.name.startswith("printed")] + [
         _cond(
             "corrected a5.13",
             "A5 (a5.13), errata C15",

@@ -13,8 +13,9 @@ We take D = diag M(q_home). No diagonal D makes all modes equal: over the sample
 eig(M⁻¹D) spans [0.067, 33] on xarm7, [0.13, 55] on the Panda, [0.51, 28] on ur10 with this D
 (D = max_q diag M(q): [0.43, 264], [0.44, 138], [0.52, 28]; measured with 50 samples, seed 3).
 The slowest mode sets the tracking, the fastest the step: :func:`~thesis_ctl.tuning.safe_dt`
-follows the fastest, k·max eig(M⁻¹D), not k (eig(M⁻¹ diag M) reaches 74 on a Franka FR3). Where a law multiplies by M̂
-itself (computed torque), its gains are in 1/s² and 1/s and need no inertia.
+follows the fastest, k·max eig(M⁻¹D), not k (eig(M⁻¹ diag M) reaches 74 on a Franka FR3).
+Where a law multiplies by M̂ itself (computed torque), its gains are in 1/s² and 1/s and need
+no inertia.
 
 **Adaptation gain.** With S the sliding variable and Y the regressor, the adaptive laws' error
 system is M Ṡ = −K S + Y θ̃, θ̃̇ = −k_g Yᵀ S; for a slow θ̃ its rate is k_g·λ(Yᵀ K⁻¹ Y). We take

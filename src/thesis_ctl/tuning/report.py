@@ -19,9 +19,11 @@ __all__ = ["add_parser", "cmd_gains", "gains_report"]
 
 def _plain(x: Any) -> Any:
     if isinstance(x, np.ndarray):
-        a = np.diag(x) if x.ndim == 2 and x.shape[0] == x.shape[1] and not np.any(
-            x - np.diag(np.diag(x))
-        ) else x
+        a = (
+            np.diag(x)
+            if x.ndim == 2 and x.shape[0] == x.shape[1] and not np.any(x - np.diag(np.diag(x)))
+            else x
+        )
         return a.tolist()
     if isinstance(x, (np.floating, np.integer)):
         return x.item()
@@ -101,7 +103,9 @@ def add_parser(sub) -> None:
         help="a law's gains on an arm, the arm's bounds, the safe step and the thesis's "
         "sufficient conditions evaluated",
     )
-    p.add_argument("--robot", required=True, help="URDF path, bundled arm or example-robot-data name")
+    p.add_argument(
+        "--robot", required=True, help="URDF path, bundled arm or example-robot-data name"
+    )
     p.add_argument("--controller", required=True, metavar="ID", help="law id")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a gain")
     p.add_argument("--json", action="store_true", help="print one JSON object")

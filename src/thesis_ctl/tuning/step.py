@@ -15,8 +15,8 @@ observer and controller modes; the switching itself chatters with amplitude ∝ 
 eigenvalue describes, so for every law with sgn terms (``smooth = False``) the step is then
 confirmed by a probe: a 0.3 s run on the law's own model from θ̂(0) = 0, halving the step (at
 most twice, not below 25 µs) until it does not diverge (if it still does, the step is not the
-cause and the linear-mode step stands). With a boundary layer w the saturation's slope λ₁/w is a real, stiff mode
-and enters (the "λ1·dt/w ≲ 2" rule of the observer laws).
+cause and the linear-mode step stands). With a boundary layer w the saturation's slope λ₁/w
+is a real, stiff mode and enters (the "λ1·dt/w ≲ 2" rule of the observer laws).
 """
 
 from __future__ import annotations

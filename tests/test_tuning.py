@@ -1,0 +1,150 @@
+"""The tuning module (issue 11): bounds against direct computation, conditions that hold really
+hold, the step from the arm, the gains command."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from thesis_ctl.cli import main
+from thesis_ctl.controllers import make
+from thesis_ctl.loading import load_robot
+from thesis_ctl.simulate import simulate
+from thesis_ctl.tuning import arm_bounds, safe_dt
+from thesis_ctl.tuning.bounds import joint_box, sample_configurations
+from thesis_ctl.tuning.conditions import conditions
+from thesis_ctl.tuning.step import fastest_mode
+
+
+def _diag(g) -> np.ndarray:
+    """A diagonal gain as a vector (stored n×n today, (n,) after the laws branch)."""
+    a = np.asarray(g, dtype=float)
+    return np.diag(a) if a.ndim == 2 else a
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    return load_robot("ur5")
+
+
+def test_bounds_match_direct_computation_at_the_samples(ur5):
+    b = arm_bounds(ur5, n_samples=30, seed=4)
+    qs = sample_configurations(ur5, 30, 4)
+    eig = np.array([np.linalg.eigvalsh(ur5.M(q)) for q in qs])
+    assert b.lam_min == pytest.approx(eig[:, 0].min() / b.margin, rel=1e-12)
+    assert b.lam_max == pytest.approx(eig[:, -1].max() * b.margin, rel=1e-12)
+    diag = np.array([np.diag(ur5.M(q)) for q in qs])
+    np.testing.assert_allclose(b.m_diag_min, diag.min(axis=0), rtol=1e-12)
+    np.testing.assert_allclose(b.m_diag_max, diag.max(axis=0), rtol=1e-12)
+    inv = np.array([np.diag(np.linalg.inv(ur5.M(q))) for q in qs])
+    np.testing.assert_allclose(b.minv_diag_max, inv.max(axis=0), rtol=1e-10)
+    g = max(np.linalg.norm(ur5.g(q)) for q in qs)
+    assert b.g_max == pytest.approx(g * b.margin, rel=1e-12)
+    np.testing.assert_array_equal(b.velocity_limit, ur5.velocity_limit)
+
+
+def test_bounds_cover_fresh_random_states(ur5):
+    """The Coriolis, inertia and gravity bounds are never violated at fresh random states."""
+    b = arm_bounds(ur5)
+    lo, hi = joint_box(ur5)
+    rng = np.random.default_rng(12345)
+    for _ in range(300):
+        q = rng.uniform(lo, hi)
+        x, y = rng.normal(size=(2, ur5.n)) * rng.uniform(0.1, 10.0, 2)[:, None]
+        lhs = np.linalg.norm(ur5.C(q, x) @ y)
+        assert lhs <= b.k_c * np.linalg.norm(x) * np.linalg.norm(y)
+        w = np.linalg.eigvalsh(ur5.M(q))
+        assert b.lam_min <= w[0] and w[-1] <= b.lam_max
+        assert np.linalg.norm(ur5.g(q)) <= b.g_max
+        assert np.linalg.norm(np.linalg.solve(ur5.M(q), ur5.g(q))) <= b.a_g_max
+
+
+def test_bounds_are_deterministic_and_cached(ur5):
+    assert arm_bounds(ur5) is arm_bounds(ur5)
+    fresh = arm_bounds(load_robot("ur5"))
+    assert fresh.lam_min == arm_bounds(ur5).lam_min and fresh.k_c == arm_bounds(ur5).k_c
+
+
+def test_continuous_joint_sampled_over_a_turn():
+    robot = load_robot("double_pendulum_continuous")
+    lo, hi = joint_box(robot)
+    np.testing.assert_allclose(hi - lo, 2 * np.pi)
+
+
+def test_printed_gains_stay_the_defaults_on_the_thesis_arm():
+    law = make("whitcomb", load_robot("thesis_3dof"))
+    np.testing.assert_array_equal(_diag(law.gains["K1"]), [65.0, 50.0, 25.0])
+
+
+def test_conditions_reported_holding_hold_at_the_states(ur5):
+    """Whitcomb's V > 0 condition: K1 − ε0²M(q) > 0 at every sampled and fresh state."""
+    law = make("whitcomb", ur5)
+    (c,) = conditions(law)
+    assert c.holds and c.lhs > c.rhs
+    k1 = _diag(law.gains["K1"])
+    eps0 = law.gains["eps0"]
+    rng = np.random.default_rng(7)
+    lo, hi = joint_box(ur5)
+    for q in [*sample_configurations(ur5, 50, 0), *rng.uniform(lo, hi, (50, ur5.n))]:
+        assert np.linalg.eigvalsh(np.diag(k1) - eps0**2 * ur5.M(q))[0] > 0
+
+
+def test_observer_free_fall_condition_holds_as_reported(ur5):
+    """σ11 ≥ max‖M⁻¹g‖ (the designed σ11) is reported holding and holds at fresh states."""
+    law = make("observer_uncertainty", ur5)
+    by_name = {c.name: c for c in conditions(law)}
+    assert by_name["ρ covers M⁻¹g"].holds
+    assert not by_name["printed 4.37a"].satisfiable and not by_name["printed 4.37a"].holds
+    rng = np.random.default_rng(3)
+    lo, hi = joint_box(ur5)
+    for q in rng.uniform(lo, hi, (100, ur5.n)):
+        assert np.linalg.norm(np.linalg.solve(ur5.M(q), ur5.g(q))) <= law.gains["sigma11"]
+
+
+def test_safe_dt_is_stable_and_four_times_it_diverges():
+    robot = load_robot("ur5")
+    kp, kd = (make("pd_gravity", robot).gains[k] for k in ("Kp", "Kd"))
+    law = make("pd_gravity", robot, Kp=100 * np.asarray(kp), Kd=10 * np.asarray(kd))
+    dt = safe_dt(law)
+    assert dt < 1e-3  # the fast mode, not the cap, sets it
+    assert dt * fastest_mode(law) <= 1.3 + 1e-9
+    from thesis_ctl.experiments import reference_for
+
+    ref = reference_for(robot)
+    ok = simulate(robot, law, ref, duration=0.1, dt=dt, raise_on_divergence=False)
+    assert not ok.diverged
+    bad = simulate(robot, law, ref, duration=0.1, dt=4 * dt, raise_on_divergence=False)
+    assert bad.diverged
+
+
+def test_gains_command_json_and_text(capsys):
+    assert main(["gains", "--robot", "ur5", "--controller", "observer_uncertainty", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["gains_source"].startswith("designed")
+    assert rep["safe_dt"] > 0 and rep["bounds"]["lam_min"] > 0
+    printed = next(c for c in rep["conditions"] if c["name"] == "printed 4.37a")
+    assert printed["satisfiable"] is False and printed["margin"] < 0
+    assert main(["gains", "--robot", "thesis_3dof", "--controller", "whitcomb"]) == 0
+    out = capsys.readouterr().out
+    assert "printed (thesis)" in out and "[holds] V positive definite" in out
+
+
+def test_run_warns_beyond_the_safe_step(capsys):
+    code = main(
+        [
+            "run",
+            "--robot",
+            "ur5",
+            "--controller",
+            "pd_gravity",
+            "--duration",
+            "0.01",
+            "--dt",
+            "0.005",
+            "--json",
+        ]
+    )
+    assert code in (0, 3)
+    assert "exceeds the safe step" in capsys.readouterr().err
