@@ -164,7 +164,9 @@ def lock_joints_tuple(locks) -> LockJoints | None:
 
 def reference_for(robot, trajectory: str | None = None, seed: int = 0):
     """The reference of ``trajectory`` for ``robot``; by default the arm's thesis signals (a
-    bundled thesis arm) or ``sines`` around its home posture (any other arm)."""
+    bundled thesis arm) or ``sines`` around its home posture (any other arm). Generic references
+    keep within half of each joint's URDF velocity limit and effort-allowed acceleration
+    (:func:`thesis_ctl.tuning.bounds.reference_caps`)."""
     from thesis_ctl.trajectories import make_reference, thesis_default_letters
 
     if trajectory:
@@ -173,8 +175,18 @@ def reference_for(robot, trajectory: str | None = None, seed: int = 0):
         spec = thesis_default_letters(robot.thesis_arm.removesuffix("_exact"))
     else:
         spec = "sines"
+    from thesis_ctl.tuning.bounds import reference_caps
+
+    v_cap, a_cap = reference_caps(robot)  # generic references within the arm's limits
     return make_reference(
-        spec, robot.n, lower=robot.lower, upper=robot.upper, seed=seed, centre=robot.q_home
+        spec,
+        robot.n,
+        lower=robot.lower,
+        upper=robot.upper,
+        seed=seed,
+        centre=robot.q_home,
+        velocity_limit=v_cap,
+        acceleration_limit=a_cap,
     )
 
 

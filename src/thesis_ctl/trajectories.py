@@ -586,8 +586,11 @@ def _joint_ranges(lower: Any, upper: Any) -> tuple[np.ndarray, np.ndarray]:
     hi = _as_vector(upper, "upper limits", lo.size)
     if np.isnan(lo).any() or np.isnan(hi).any():
         raise TrajectoryError("joint limits contain NaN")
-    lo_free = np.abs(lo) >= _UNBOUNDED
-    hi_free = np.abs(hi) >= _UNBOUNDED
+    # lower = upper = 0 is a placeholder limit (example-robot-data's double_pendulum writes
+    # lower = upper = effort = velocity = 0 on joints that swing freely): no position limit
+    same = (lo == 0.0) & (hi == 0.0)
+    lo_free = (np.abs(lo) >= _UNBOUNDED) | same
+    hi_free = (np.abs(hi) >= _UNBOUNDED) | same
     lo = lo.copy()
     hi = hi.copy()
     both = lo_free & hi_free
@@ -615,6 +618,8 @@ def sum_of_sines(
     amplitude_fraction: float = 0.4,
     seed: int = 0,
     centre: Any = None,
+    velocity_limit: Any = None,
+    acceleration_limit: Any = None,
 ) -> Reference:
     """Return a smooth, persistently exciting reference that stays strictly inside joint limits.
 
@@ -643,6 +648,10 @@ def sum_of_sines(
         Seed of :func:`numpy.random.default_rng` for weights and phases.
     centre
         Optional centre of the oscillation, shape (n,), strictly inside the limits.
+    velocity_limit, acceleration_limit
+        Optional caps per joint (inf: none). A joint whose peak speed Σ_k a_jk ω_k (or peak
+        acceleration Σ_k a_jk ω_k²) would exceed its cap has all its amplitudes scaled down to
+        meet it exactly, so |ṙ_j| ≤ velocity_limit_j and |r̈_j| ≤ acceleration_limit_j for all t.
 
     Returns
     -------
@@ -685,6 +694,7 @@ def sum_of_sines(
     phases = rng.uniform(0.0, _TWO_PI, size=(n, k_count))
     amps = frac * half[:, None] * weights
     omegas = _TWO_PI * f0 * k
+    amps = _cap_amplitudes(amps, omegas, velocity_limit, acceleration_limit)
     freqs = ", ".join(f"{f0 * kk:g}" for kk in k)
     signals = [
         _SumOfSines(
@@ -714,6 +724,41 @@ def sum_of_sines(
             f"peak ≤ {frac:g} of the distance to the nearer limit (seed {seed})"
         ),
     )
+
+
+def _cap_amplitudes(amps, omegas, velocity_limit, acceleration_limit) -> np.ndarray:
+    """Scale each joint's sine amplitudes so Σ a ω ≤ v_max and Σ a ω² ≤ a_max (caps ≤ 0 or
+    non-finite mean none)."""
+    amps = np.array(amps, dtype=float)
+    n = amps.shape[0]
+    for cap, power in ((velocity_limit, 1), (acceleration_limit, 2)):
+        if cap is None:
+            continue
+        c = _as_vector(cap, "reference cap", n)
+        peak = amps @ (omegas**power)
+        ok = np.isfinite(c) & (c > 0) & (peak > c)
+        amps[ok] *= (c[ok] / peak[ok])[:, None]
+    return amps
+
+
+def quintic_duration(
+    q0: Any, q1: Any, T: float, velocity_limit: Any = None, acceleration_limit: Any = None
+) -> float:
+    """The smallest duration ≥ T for which the quintic q0 → q1 keeps every joint within its
+    caps: peak speed (15/8)|Δ|/T, peak acceleration (10/√3)|Δ|/T²."""
+    d = np.abs(_as_vector(q1, "quintic q1") - _as_vector(q0, "quintic q0"))
+    out = float(T)
+    if velocity_limit is not None:
+        v = _as_vector(velocity_limit, "reference cap", d.size)
+        ok = np.isfinite(v) & (v > 0)
+        if ok.any():
+            out = max(out, float(np.max(1.875 * d[ok] / v[ok])))
+    if acceleration_limit is not None:
+        a = _as_vector(acceleration_limit, "reference cap", d.size)
+        ok = np.isfinite(a) & (a > 0)
+        if ok.any():
+            out = max(out, float(np.max(np.sqrt(10.0 / math.sqrt(3.0) * d[ok] / a[ok]))))
+    return out
 
 
 def quintic(q0: Any, q1: Any, T: float) -> Reference:
@@ -875,6 +920,8 @@ def make_reference(
     upper: Any = None,
     seed: int = 0,
     centre: Any = None,
+    velocity_limit: Any = None,
+    acceleration_limit: Any = None,
 ) -> Reference:
     """Build the reference named by a ``--trajectory SPEC`` for an ``n``-joint arm.
 
@@ -903,6 +950,10 @@ def make_reference(
         Optional centre (e.g. the arm's home posture ``Robot.q_home``, strictly inside the limits)
         for the generic references: the sines oscillate around it, and quintic/constant start
         from it, with half-ranges measured to the nearer limit. Default: the centre of the range.
+    velocity_limit, acceleration_limit
+        Optional per-joint caps on |ṙ| and |r̈| for the generic references (e.g. a fraction of
+        the URDF velocity limit, and the acceleration the effort limits allow): ``sines`` scales
+        a joint's amplitudes down, ``quintic`` lengthens T, to stay within them.
 
     Raises
     ------
@@ -938,6 +989,8 @@ def make_reference(
                 amplitude_fraction=float(values.get("fraction", 0.4)),
                 seed=int(values.get("seed", seed)),
                 centre=centre,
+                velocity_limit=velocity_limit,
+                acceleration_limit=acceleration_limit,
             )
         mid, half = _joint_ranges(lo, hi)
         if centre is not None:
@@ -955,7 +1008,10 @@ def make_reference(
             )
         target = centre + offset * half
         if key == "quintic":
-            return quintic(centre, target, float(values.get("t", 2.0)))
+            T = quintic_duration(
+                centre, target, float(values.get("t", 2.0)), velocity_limit, acceleration_limit
+            )
+            return quintic(centre, target, T)
         return constant(target)
     letters_like = name.isalpha() and (name.isupper() or set(key) <= set(THESIS_LETTERS.lower()))
     if not letters_like:

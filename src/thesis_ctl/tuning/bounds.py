@@ -18,7 +18,14 @@ import numpy as np
 
 from thesis_ctl.robot import Robot
 
-__all__ = ["ArmBounds", "arm_bounds", "joint_box", "sample_configurations"]
+__all__ = [
+    "REFERENCE_FRACTION",
+    "ArmBounds",
+    "arm_bounds",
+    "joint_box",
+    "reference_caps",
+    "sample_configurations",
+]
 
 #: a position limit beyond this (rad or m) counts as unbounded (the loader's stand-in is 1e6)
 _UNBOUNDED = 1.0e4
@@ -94,10 +101,14 @@ class ArmBounds:
 
 
 def joint_box(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """(lower, upper) of the sampled box: the limits, or q_home ± π for an unbounded joint."""
+    """(lower, upper) of the sampled box: the limits, or q_home ± π for an unbounded joint (or
+    one whose limits are a placeholder, lower ≥ upper)."""
     lo, hi = np.asarray(robot.lower, float), np.asarray(robot.upper, float)
     free = (
-        ~(np.isfinite(lo) & np.isfinite(hi)) | (np.abs(lo) > _UNBOUNDED) | (np.abs(hi) > _UNBOUNDED)
+        ~(np.isfinite(lo) & np.isfinite(hi))
+        | (np.abs(lo) > _UNBOUNDED)
+        | (np.abs(hi) > _UNBOUNDED)
+        | (lo >= hi)  # a placeholder limit (lower = upper = 0 in double_pendulum)
     )
     home = np.asarray(robot.q_home, float)
     return np.where(free, home - np.pi, lo), np.where(free, home + np.pi, hi)
@@ -202,3 +213,26 @@ def arm_bounds(
         _CACHE.clear()
     _CACHE[key] = out
     return out
+
+
+#: the fraction of each joint's velocity limit (and effort-allowed acceleration) the generic
+#: references may use
+REFERENCE_FRACTION = 0.5
+
+
+def reference_caps(
+    robot: Robot, fraction: float = REFERENCE_FRACTION
+) -> tuple[np.ndarray, np.ndarray]:
+    """(|ṙ| cap, |r̈| cap) per joint for the generic references.
+
+    The velocity cap is ``fraction`` × the URDF velocity limit; the acceleration cap is
+    ``fraction`` × (effort_i − max|g_i|) / max M_ii: what the effort limit leaves after holding
+    gravity, on the joint's largest inertia (a per-joint estimate that ignores the coupling).
+    inf where the URDF gives no limit or effort does not exceed gravity.
+    """
+    b = arm_bounds(robot)
+    v = fraction * b.velocity_limit
+    spare = b.effort_limit - b.g_joint_max
+    with np.errstate(invalid="ignore", divide="ignore"):
+        a = np.where(np.isfinite(spare) & (spare > 0), fraction * spare / b.m_diag_max, np.inf)
+    return v, a
