@@ -373,22 +373,29 @@ def test_tau_d_is_injected_by_the_law_and_the_cancelled_reading_is_tau_d_free(ve
 @pytest.mark.parametrize("arm", ["ur5", "panda"])
 @pytest.mark.parametrize("law_id", ADAPTIVE + NONLINEAR)
 def test_runs_five_seconds_on_other_arms(law_id, arm, request):
-    """Generic defaults, generic sines reference. The adaptive laws start from θ̂(0) = θ*
-    (errata C14: from θ̂(0) = 0 or ½θ* their model-free observer loses the sliding patch on
-    these arms and then diverges) and run at dt = 2 ms (the regressor is the cost)."""
+    """Generic defaults (thesis_ctl.tuning), generic sines reference, θ̂(0) = 0 and the step
+    from the arm (safe_dt). The adaptive laws' generic σ11 = max‖M⁻¹g‖ meets A4's free-fall
+    condition (errata F1; with the former σ11 = 1 they diverged from θ̂(0) = 0 within 0.16 s);
+    they run 1 s (their safe step is ~10⁻⁴ s), the nonlinear observers 5 s."""
+    from thesis_ctl.tuning import safe_dt
+
     robot = request.getfixturevalue(arm)
     robot.base_parameters()
     ref = make_reference("sines", robot.n, lower=robot.lower, upper=robot.upper)
     law = make(law_id, robot.copy())
     adaptive = law_id in ADAPTIVE
+    dt = safe_dt(law)
     res = simulate(
         robot,
         law,
         ref,
-        duration=5.0,
-        dt=2e-3 if adaptive else 1e-3,
-        theta0="true" if adaptive else "zero",
-        record_every=5,
+        duration=1.0 if adaptive else 5.0,
+        dt=dt,
+        theta0="zero",
+        record_every=max(1, round(1e-3 / dt)),
     )
     assert not res.diverged and np.all(np.isfinite(res.z))
-    assert np.abs(res.e).max() < (1e-3 if adaptive else 0.05)
+    if adaptive:  # the matrix's target: worst joint ≤ 10 % of max|r| (5.3 % on the Panda)
+        assert np.all(np.abs(res.e).max(axis=0) <= 0.1 * np.abs(res.r).max(axis=0))
+    else:
+        assert np.abs(res.e).max() < 0.05

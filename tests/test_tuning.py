@@ -148,3 +148,20 @@ def test_run_warns_beyond_the_safe_step(capsys):
     )
     assert code in (0, 3)
     assert "exceeds the safe step" in capsys.readouterr().err
+
+
+def test_generic_reference_within_velocity_and_position_limits():
+    """kinova's URDF velocity limits are low: the sines keep within half of them."""
+    from thesis_ctl.experiments import reference_for
+
+    robot = load_robot("kinova")
+    ref = reference_for(robot)
+    t = np.linspace(0.0, 10.0, 5001)
+    r, rd = (np.array([ref(tt)[k] for tt in t]) for k in (0, 1))
+    assert np.all(np.abs(rd).max(axis=0) <= 0.5 * robot.velocity_limit + 1e-12)
+    lo, hi = joint_box(robot)
+    assert np.all((r > lo) & (r < hi))
+    q = reference_for(robot, "quintic:T=0.1")  # T is lengthened to respect the caps
+    rdq = np.array([q(tt)[1] for tt in np.linspace(0.0, 5.0, 5001)])
+    assert np.all(np.abs(rdq).max(axis=0) <= 0.5 * robot.velocity_limit * (1 + 1e-9))
+

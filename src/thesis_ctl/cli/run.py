@@ -192,8 +192,9 @@ def add_simulation_arguments(p: argparse.ArgumentParser, *, dt_help: str) -> Non
         "--trajectory",
         metavar="SPEC",
         help="thesis letters, one per joint (ABC, DEF, GH, IJ) or a generic reference "
-        "(sines, quintic, constant; see `thesis-ctl list`); default: the arm's "
-        "thesis signals, or sines",
+        "(sines, quintic, constant; see `thesis-ctl list`), which stay inside the position "
+        "limits and within half of each joint's URDF velocity limit and effort-allowed "
+        "acceleration; default: the arm's thesis signals, or sines",
     )
     p.add_argument(
         "--duration",
