@@ -164,4 +164,3 @@ def test_generic_reference_within_velocity_and_position_limits():
     q = reference_for(robot, "quintic:T=0.1")  # T is lengthened to respect the caps
     rdq = np.array([q(tt)[1] for tt in np.linspace(0.0, 5.0, 5001)])
     assert np.all(np.abs(rdq).max(axis=0) <= 0.5 * robot.velocity_limit * (1 + 1e-9))
-
