@@ -79,7 +79,7 @@ def _whitcomb(law: Controller, b: ArmBounds) -> list[Condition]:
 
 
 def _bounded(law: Controller, b: ArmBounds) -> list[Condition]:
-    from thesis_ctl.controllers.proposed_adaptive import dynamics_bounds
+    from thesis_ctl.controllers.dynamics import dynamics_bounds
 
     rows = dynamics_bounds(law.robot)
     out = []

@@ -32,10 +32,10 @@ def _plain(x: Any) -> Any:
 
 def gains_report(law: Controller) -> dict[str, Any]:
     """{law, robot, gains, source, bounds, fastest_mode, safe_dt, conditions} of a built law."""
-    from thesis_ctl.controllers.defaults import thesis_gains
+    from thesis_ctl.controllers import printed_gains
 
     b = arm_bounds(law.robot)
-    printed = bool(thesis_gains(law.gains_id or law.id, law.robot.name))
+    printed = bool(printed_gains(law.gains_id or law.id, law.robot.thesis_arm))
     return {
         "controller": law.id,
         "robot": law.robot.name,
