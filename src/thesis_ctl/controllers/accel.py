@@ -74,7 +74,8 @@ class AccelFeedback(AdaptiveController):
     setting ε₀ = 0.3, K3 = diag[0.2, 1.9, 0.2]); on the 2-DOF vertical arm (Table IX):
     ε₀ = 0.045, K1 = diag[10, 5], K2 = diag[5, 1]. Not printed: kg (Whitcomb's defaults,
     1000 and 10⁴ — no kg makes the printed adaptation work, errata C7) and Table IX's K3
-    (0.001). Generic arms: ``generic_pd``'s K1, K2, K3 = 0.01·diag(M), ε₀ = 0.1, kg = 1.
+    (0.001). Generic arms (``tuning.design.law_gains``): K1 = ω²D, K2 = 2ζωD, K3 = 0.01D,
+    ε₀ = 0.1, k_g from τ_a.
 
     Parameters
     ----------

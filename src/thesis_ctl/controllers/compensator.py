@@ -121,8 +121,8 @@ class Compensator1(_Compensator):
     Printed defaults on the 2-DOF payload arm (Table III): λ₀ = 0.5, λ₀₁ = 1.0, K2 = 25 I,
     k_g = 15, σ = 9000 I; on the vertical arm (Table IX): K2 = diag[5, 1], σ = 9000, λ₀ = 0.5
     (Table III's; the column's "ε₀ = 0.045" is Whitcomb's, errata C6; λ₀₁ = 1.0 and
-    k_g = 10⁴ not printed). Generic arms: K2 = K_d of
-    ``generic_pd``, λ₀ = 5 (so λ₀K₂ = K_p), λ₀₁ = 0.5, σ = K₂, k_g = 1.
+    k_g = 10⁴ not printed). Generic arms (:func:`thesis_ctl.tuning.design.law_gains`):
+    K2 = σ = 2ζωD, λ₀ = ω/4, λ₀₁ = 0.5, k_g = 1/(τ_a·max λ(YᵀK2⁻¹Y)).
     """
 
     id = "compensator1"
@@ -218,8 +218,9 @@ class Compensator2(_Compensator):
     Measures q and q̇. Gains: lambda0, lambda01, K1, K2, sigma (diagonal), kg. Printed
     defaults on the 2-DOF payload arm (Table III): λ₀ = λ₀₁ = 0.5, K1 = 75 I, K2 = 40 I,
     k_g = 15, σ = 9000 I; on the vertical arm (Table IX): K1 = diag[10, 5], K2 = diag[5, 1],
-    σ = 9000, λ₀ = λ₀₁ = 0.5 (Table III's, errata C6; k_g = 10⁴ not printed). Generic arms:
-    ``generic_pd``'s K1, K2, λ₀ = λ₀₁ = 0.5, σ = K₂, k_g = 1.
+    σ = 9000, λ₀ = λ₀₁ = 0.5 (Table III's, errata C6; k_g = 10⁴ not printed). Generic arms
+    (:func:`thesis_ctl.tuning.design.law_gains`): K1 = ω²D, K2 = σ = 2ζωD, λ₀ = λ₀₁ = 0.5,
+    k_g = 1/(τ_a·max λ(YᵀK2⁻¹Y)).
     """
 
     id = "compensator2"
@@ -320,8 +321,9 @@ class Compensator3(_Compensator):
     Measures q and q̇. Gains: lambda0, K1, K2, sigma (diagonal), kg. Printed defaults on the
     2-DOF payload arm (Table III): λ₀ = 0.5, K1 = 75 I, K2 = 40 I, k_g = 15, σ = 9000 I; on
     the vertical arm (Table IX): K1 = diag[10, 5], K2 = diag[5, 1], σ = 9000, λ₀ = 0.5
-    (Table III's, errata C6; k_g = 10⁴ not printed). Generic arms: ``generic_pd``'s K1, K2,
-    λ₀ = 0.5, σ = K₂, k_g = 1.
+    (Table III's, errata C6; k_g = 10⁴ not printed). Generic arms
+    (:func:`thesis_ctl.tuning.design.law_gains`): K1 = ω²D, K2 = σ = 2ζωD, λ₀ = 0.5,
+    k_g = 1/(τ_a·max λ(YᵀK2⁻¹Y)).
     """
 
     id = "compensator3"

@@ -163,12 +163,14 @@ class ObserverUncertainty(AdaptiveSlidingObserver):
     or sat chatters like sgn. The analysis is local to the sliding patch: off it,
     −Wᵀ(x̃2 − Λ1 s) ≈ +K2 x̃2 is positive feedback, and the observer diverges.
 
-    Elsewhere: K2 = c·diag(M) (the K_D of :func:`~thesis_ctl.controllers.adaptive.generic_pd`,
-    c = 20, lowered until λmax(M⁻¹K2) ≤ 300 s⁻¹ at mid-range), Λ = 5, Λ1 = Λ2 = 0.1,
-    Γ1 = 0.001, Γ2 = 10, Γ⁻¹ = 1, σ01 = 0, σ11 = 1, σ12 = 0.02 and boundary_layer = 10⁻⁴ (a
-    worst-case φ ≥ ‖η‖ would need σ12 ≥ sup‖M⁻¹‖, ~150 on the Panda's wrist, which no 1 ms step
-    integrates). On ur5 and the Panda the laws run from θ̂(0) = θ*; from θ̂(0) = 0 or ½θ* the
-    model-free observer loses its patch and diverges (errata C14).
+    Elsewhere (:func:`thesis_ctl.tuning.design.law_gains`): K2 = c·diag(M) (the K_D of
+    :func:`~thesis_ctl.controllers.adaptive.generic_pd`, c = 20, lowered until
+    λmax(M⁻¹K2) ≤ 300 s⁻¹ at mid-range), Λ = 5, Λ1 = Λ2 = 1, Γ1 = 0.001, Γ2 = 10, Γ⁻¹ = 1,
+    σ01 = 0, σ11 = max‖M⁻¹g‖ over the sampled joint box (A4's ρ ≥ ‖r̈ − ẋ2‖ for the free-fall
+    part, errata F1), σ12 = 0.02 and boundary_layer = 10⁻³. With them the laws run from
+    θ̂(0) = 0 on ur5 and the Panda at the step :func:`thesis_ctl.tuning.safe_dt` gives
+    (~1.5·10⁻⁴ s); A4's σ12 ≥ 1/λmin(M) still fails (``thesis-ctl gains`` shows it), and on arms
+    with a very light last joint (xarm7, z1) the observer still diverges (docs/arms.md).
 
     Parameters
     ----------
@@ -251,7 +253,7 @@ class ObserverTracking(ObserverUncertainty):
     Γe = Γ2 = diag[10, 10], K2 = diag[280, 280], Γ⁻¹ = 17 I8 — eight parameters: with
     ``parameterization="auto"`` on that arm the thesis regressor loses its J column
     (:class:`SubsetParameterization`). Elsewhere as :class:`ObserverUncertainty` with
-    Γeᵢᵢ = min(10, √(4.75 K2ᵢᵢ)), which meets the a5.13 condition with a margin of 4.
+    Γeᵢᵢ = min(10, √(4.75 K2ᵢᵢ)), which meets the a5.13 condition with a margin of 4 (μ = 1).
     """
 
     id = "observer_tracking"
