@@ -123,9 +123,10 @@ def test_exact_parameters_track_exactly(law_id, arm, signals):
     law = make(law_id, plant)
     res = simulate(plant, law, thesis_reference(signals), duration=1.0, theta0="true")
     assert np.abs(res.e).max() < 1e-8
-    # RK4 truncation at 1 ms: 5.8e-7 rad/s with compensator3's generic (ω = 20 rad/s) gains
+    # RK4 truncation at 1 ms: 5.8e-7 rad/s with compensator3's generic (ω = 20 rad/s) gains on
+    # thesis_3dof, and θ̂ moves by 7e-5 under its generic k_g (thesis_ctl.tuning)
     assert np.abs(res.ed).max() < 1e-6
-    np.testing.assert_allclose(res.z[-1], law.theta_star(plant), atol=1e-6)
+    np.testing.assert_allclose(res.z[-1], law.theta_star(plant), atol=1e-4)
 
 
 @pytest.mark.parametrize(

@@ -109,7 +109,7 @@ def test_adaptive_law_is_the_printed_equations(law_id, arm, vertical, ur5):
     robot = vertical if arm == VERT else ur5
     robot.base_parameters()  # cached on the fixture, so the law's copy does not recompute it
     rng = np.random.default_rng(3)
-    law = make(law_id, robot)
+    law = make(law_id, robot, boundary_layer=0.0)  # the printed sgn (generic gains use sat)
     q, _, ref, z = _state(law, robot, rng)
     tau, zdot = law.calc(0.7, z, Measurement(q), ref)
     sl = law.state_slices()
