@@ -12,7 +12,7 @@ For every case (arm × law) it measures, in one process and one run:
   (computed torque: 1 rnea; a Slotine–Li regressor law: 2 joint-torque regressor calls; ...);
 * ratio framework ÷ floor, from the repeats taken back to back (median of per-repeat ratios).
 
-It also prints the issue's reference floor, 4 × aba + 1 × rnea on the Panda (a zero-order-hold
+It also prints a reference floor, 4 × aba + 1 × rnea on the Panda (a zero-order-hold
 torque), and with ``--mujoco`` (extra ``bench``: ``pip install -e .[bench]``) the same
 computed-torque loop in MuJoCo on the same Panda: the example-robot-data URDF with visual,
 collision and ``<dynamics>`` elements stripped and the fingers fixed, ``mj_forward`` +
@@ -383,7 +383,7 @@ def main(argv=None) -> int:
         "rows": rows,
     }
     if issue_floor is not None:
-        print(f"\nissue's floor on the Panda, 4 × aba + 1 × rnea from Python: {issue_floor:.1f} µs")
+        print(f"\nreference floor on the Panda, 4 × aba + 1 × rnea from Python: {issue_floor:.1f} µs")
         out["issue_floor_panda_4aba_1rnea_us"] = issue_floor
     if args.mujoco and "panda" in arms and "computed_torque" in laws:
         plant, reference, row = ct_panda

@@ -246,7 +246,7 @@ def test_evaluate_shapes_and_errors():
 
 
 # ---------------------------------------------------------------------------------------------
-# G and H breakpoints (documented in docs/errata/trajectories.md)
+# G and H breakpoints (docs/thesis-errata.md, D2–D4)
 # ---------------------------------------------------------------------------------------------
 def _jump(sig, tb):
     left = np.array(_at(sig, tb))  # value convention: the earlier piece applies at tb
