@@ -163,6 +163,14 @@ class SimulationResult:
             cols[lab] = self.z[:, j]
         return pd.DataFrame(cols, index=pd.Index(self.t, name="t"))
 
+    # ----------------------------------------------------------------- animation (viz extra)
+    def animate(self, path: str | os.PathLike, **kwargs: Any) -> Path:
+        """Write a self-contained HTML animation of this run (the arm following ``q(t)``, the
+        reference as a ghost): :func:`thesis_ctl.viz.animate` (needs the ``viz`` extra)."""
+        from thesis_ctl.viz import animate
+
+        return animate(self, path, **kwargs)
+
     # ----------------------------------------------------------------- persistence
     def save(self, path: str | os.PathLike) -> Path:
         """Write ``path`` (``.npz``: arrays and JSON metadata), atomically (temp + rename)."""
