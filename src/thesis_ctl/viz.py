@@ -38,7 +38,7 @@ if TYPE_CHECKING:
     from thesis_ctl.result import SimulationResult
     from thesis_ctl.robot import Robot
 
-__all__ = ["VizExtraMissing", "animate", "animation_html", "visual_model"]
+__all__ = ["VizExtraMissing", "animate", "animation_html", "require_extra", "visual_model"]
 
 #: Colours (RGBA) of the solid arms when several runs are overlaid; the first run keeps the
 #: URDF's own colours.
@@ -73,6 +73,12 @@ def _meshcat() -> Any:
     except ImportError as exc:
         raise VizExtraMissing(exc.name or "meshcat") from None
     return meshcat
+
+
+def require_extra() -> None:
+    """Raise :class:`VizExtraMissing` unless the ``viz`` extra (meshcat) is importable: the CLI
+    checks this before it simulates, so a missing extra fails at once."""
+    _meshcat()
 
 
 class _Recorder:
