@@ -94,8 +94,12 @@ def test_compare_overlay_has_ghost_and_every_plant(run3):
     plant, res = run3
     _, res2 = _run(Kp=50.0)
     html = viz.animation_html(
-        plant, [("reference", res.t, res.r, True), ("a", res.t, res.q, False),
-                ("b", res2.t, res2.q, False)]
+        plant,
+        [
+            ("reference", res.t, res.r, True),
+            ("a", res.t, res.q, False),
+            ("b", res2.t, res2.q, False),
+        ],
     )
     objs = [c for c in _commands(html) if c["type"] == "set_object"]
     roots = {c["path"].split("/")[2] for c in objs}
@@ -113,8 +117,19 @@ def test_bad_trajectory_and_missing_extra(run3, tmp_path, monkeypatch):
         res.animate(tmp_path / "x.html", robot=plant)
     from thesis_ctl.cli import main
 
-    code = main(["run", "--robot", "thesis_2dof_vertical", "--controller", "pd_gravity",
-                 "--duration", "0.1", "--animate", str(tmp_path / "y.html")])
+    code = main(
+        [
+            "run",
+            "--robot",
+            "thesis_2dof_vertical",
+            "--controller",
+            "pd_gravity",
+            "--duration",
+            "0.1",
+            "--animate",
+            str(tmp_path / "y.html"),
+        ]
+    )
     assert code == 2 and not (tmp_path / "y.html").exists()
 
 
@@ -122,25 +137,64 @@ def test_cli_run_and_compare_write_animations(tmp_path, capsys):
     from thesis_ctl.cli import main
 
     out = tmp_path / "run.html"
-    assert main(["run", "--robot", "thesis_2dof_vertical", "--controller", "pd_gravity",
-                 "--duration", "0.2", "--animate", str(out)]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--robot",
+                "thesis_2dof_vertical",
+                "--controller",
+                "pd_gravity",
+                "--duration",
+                "0.2",
+                "--animate",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert "wrote the animation" in capsys.readouterr().out
-    roots = {c["path"].split("/")[2] for c in _commands(out.read_text()) if "path" in c
-             and c["path"].startswith("/meshcat/")}
+    roots = {
+        c["path"].split("/")[2]
+        for c in _commands(out.read_text())
+        if "path" in c and c["path"].startswith("/meshcat/")
+    }
     assert {"reference", "pd_gravity"} <= roots
     out = tmp_path / "cmp.html"
-    assert main(["compare", "--robot", "thesis_2dof_vertical", "--controllers",
-                 "pd_gravity,computed_torque", "--duration", "0.2", "--workers", "1",
-                 "--animate", str(out)]) == 0
-    roots = {c["path"].split("/")[2] for c in _commands(out.read_text()) if "path" in c
-             and c["path"].startswith("/meshcat/")}
+    assert (
+        main(
+            [
+                "compare",
+                "--robot",
+                "thesis_2dof_vertical",
+                "--controllers",
+                "pd_gravity,computed_torque",
+                "--duration",
+                "0.2",
+                "--workers",
+                "1",
+                "--animate",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    roots = {
+        c["path"].split("/")[2]
+        for c in _commands(out.read_text())
+        if "path" in c and c["path"].startswith("/meshcat/")
+    }
     assert {"reference", "pd_gravity", "computed_torque"} <= roots
 
 
 # ------------------------------------------------------------------------------ in a browser
 def _browser() -> str | None:
-    for name in (os.environ.get("THESIS_CTL_BROWSER"), "chromium", "chromium-browser",
-                 "google-chrome"):
+    for name in (
+        os.environ.get("THESIS_CTL_BROWSER"),
+        "chromium",
+        "chromium-browser",
+        "google-chrome",
+    ):
         if name and shutil.which(name):
             return shutil.which(name)
     return None
@@ -149,11 +203,21 @@ def _browser() -> str | None:
 def _chromium(browser: str, tmp: Path, url: str, *args: str) -> subprocess.CompletedProcess:
     profile = tmp / f"profile-{len(list(tmp.glob('profile-*')))}"
     cmd = [
-        browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
-        "--no-first-run", "--disable-background-networking", "--disable-component-update",
-        "--disable-sync", f"--user-data-dir={profile}",
+        browser,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        f"--user-data-dir={profile}",
         "--enable-unsafe-swiftshader",  # WebGL on the CPU (no GPU here)
-        "--window-size=800,600", "--virtual-time-budget=4000", *args, url,
+        "--window-size=800,600",
+        "--virtual-time-budget=4000",
+        *args,
+        url,
     ]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=False)
 

@@ -60,7 +60,7 @@ class VizExtraMissing(ThesisCtlError, ImportError):
     def __init__(self, missing: str):
         super().__init__(
             f"animation needs the 'viz' extra ({missing} is not installed): "
-            "pip install -e \".[viz]\" (or pip install meshcat)"
+            'pip install -e ".[viz]" (or pip install meshcat)'
         )
 
 
