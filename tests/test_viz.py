@@ -82,6 +82,15 @@ def test_keyframes_place_the_links_where_the_kinematics_does(run3, tmp_path):
             np.testing.assert_allclose(key["value"], data.oMi[j].translation, atol=1e-9)
 
 
+def test_long_runs_get_fewer_keyframes(run3):
+    plant, res = run3
+    t = np.array([0.0, 1000.0])
+    html = viz.animation_html(plant, [("p", t, res.q[[0, -1]], False)], max_frames=500)
+    (anim,) = [c for c in _commands(html) if c["type"] == "set_animation"]
+    keys = anim["animations"][0]["clip"]["tracks"][0]["keys"]
+    assert len(keys) <= 500 and keys[-1]["time"] / anim["animations"][0]["clip"]["fps"] > 999
+
+
 def test_meshes_come_from_the_urdf():
     ur5 = thesis_ctl.load_robot("ur5")
     geom, from_urdf = viz.visual_model(ur5)

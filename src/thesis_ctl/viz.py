@@ -216,6 +216,7 @@ def animation_html(
     *,
     fps: float = 30.0,
     title: str = "thesis_ctl",
+    max_frames: int = 3000,
 ) -> str:
     """The page showing ``robot`` following each trajectory.
 
@@ -231,6 +232,8 @@ def animation_html(
         Keyframes per second of animation (the run is resampled; playback is in real time).
     title
         The page title.
+    max_frames
+        At most this many keyframes (a long run gets a lower ``fps``): keeps the file small.
 
     Returns
     -------
@@ -245,6 +248,8 @@ def animation_html(
     if not np.isfinite(fps) or fps <= 0:
         raise ConfigError(f"animation: fps must be positive, got {fps}")
     t_end = max(float(t[-1]) for _, t, _, _ in trajectories)
+    if t_end > 0:
+        fps = min(fps, max(1, max_frames - 1) / t_end)
     frames = np.arange(0.0, t_end + 0.5 / fps, 1.0 / fps) if t_end > 0 else np.zeros(1)
 
     geom, _ = visual_model(robot)
