@@ -112,6 +112,8 @@ class Robot:
         every other arm. Printed gains, the hand-written regressors and the default references
         are looked up by it, never by :attr:`name`.
 
+    Notes
+    -----
     Every derived robot (:meth:`copy`, :meth:`with_parameters`, :meth:`with_payload`) is built
     by one private path that copies every attribute of this one and changes only what the
     derivation changes (the model's inertias, the payload list).
