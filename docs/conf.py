@@ -115,6 +115,9 @@ def _generate() -> None:
     gen = HERE / "_generated"
     # --- API: one page per public module, its __all__ (autodoc respects __all__)
     mods = _public_modules()
+    for stale in (gen / "api").glob("*.rst"):  # a module that moved or went away
+        if stale.stem not in mods:
+            stale.unlink()
     for name in mods:
         # a package re-exports names its modules document: not indexed twice (no ambiguous
         # cross-references), the module's own page is the target
@@ -157,6 +160,9 @@ def _generate() -> None:
             text += f".. autoclass:: {cls.__module__}.{cls.__qualname__}\n   :no-index:\n\n"
         _write(gen / f"{page}.rst", text)
         toc.append(page)
+    for stale in gen.glob("laws-*.rst"):  # a family left without laws
+        if stale.stem not in toc:
+            stale.unlink()
     laws_index = _title("The control laws") + (
         "\nOne page per family. Each law's docstring writes it as equations with the thesis's "
         "numbers; every departure from the print is in :doc:`../thesis-errata`.\n\n"

@@ -40,6 +40,7 @@ OPTIONAL_COMMAND_MODULES = ("thesis_ctl.tuning.report",)  # `gains`
 
 
 def build_parser() -> CliParser:
+    """The ``thesis-ctl`` argument parser with every sub-command (the docs' CLI reference)."""
     from thesis_ctl import __version__
 
     parser = CliParser(

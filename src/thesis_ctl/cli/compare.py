@@ -132,6 +132,10 @@ def cmd_compare(args) -> int:
     from thesis_ctl.metrics import METRIC_LABELS
 
     out = out_dir(args.out)
+    if args.animate:  # a missing viz extra fails before the runs, not after
+        from thesis_ctl.viz import require_extra
+
+        require_extra()
     if out is not None:
         from thesis_ctl.experiments import remove_stale_temporaries
 
@@ -151,7 +155,13 @@ def cmd_compare(args) -> int:
     save = None if out is None else str(out / "runs")
     specs = [
         replace(
-            spec_from_args(args, key=law, law=law, keep_result=out is not None, save=save),
+            spec_from_args(
+                args,
+                key=law,
+                law=law,
+                keep_result=out is not None or bool(args.animate),
+                save=save,
+            ),
             payload=payload,
         )
         for law in laws
@@ -217,6 +227,16 @@ def cmd_compare(args) -> int:
                     f"  {o.spec.law}: diverged at t = {d['t']:.4g} s: {d['cause']}"
                     + (f"; {d['hint']}" if d.get("hint") else "")
                 )
+    if args.animate:  # --animate OUT.html: every plant solid, the reference as a ghost arm
+        from thesis_ctl.viz import animate
+
+        done = [o.load_result() for o in outcomes if o.status != "error"]
+        done = [r for r in done if r is not None]
+        if not done:
+            raise ConfigError("--animate: no run finished, nothing to animate")
+        html = animate(done, args.animate, robot=robot)
+        if not args.json:
+            print(f"wrote the animation {html}")
     if out is not None:
         from thesis_ctl.plots import overlay_figure
         from thesis_ctl.result import atomic_write_text
@@ -318,4 +338,7 @@ def add_parsers(sub) -> None:
     )
     p.add_argument("--out", metavar="DIR", help="write compare.json and overlay figures here")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    from thesis_ctl.cli.run import add_animate_argument
+
+    add_animate_argument(p)
     p.set_defaults(func=cmd_compare)

@@ -120,6 +120,10 @@ def cmd_run(args) -> int:
     from thesis_ctl.metrics import metric_table_rows, thesis_metrics
 
     out = out_dir(args.out)
+    if args.animate:  # a missing viz extra fails before the run, not after
+        from thesis_ctl.viz import require_extra
+
+        require_extra()
     if args.parameterization and not issubclass(
         resolve_controller(args.controller), AdaptiveController
     ):
@@ -158,6 +162,8 @@ def cmd_run(args) -> int:
         atomic_write_text(out / "metrics.json", json.dumps(payload, indent=2))
         if not args.no_plots:
             payload["figures"] = [str(p) for p in save_result_figures(result, out)]
+    if args.animate:  # --animate OUT.html; the law's model has the plant's kinematics
+        payload["animation"] = str(result.animate(args.animate, robot=controller.robot))
     code = EXIT_DIVERGED if div is not None else 0
     if div is not None:
         print(
@@ -182,7 +188,19 @@ def cmd_run(args) -> int:
         print(f"final relative parameter error ‖θ̂ − θ*‖/‖θ*‖ = {metrics['parameter_error']:.4g}")
     if out is not None:
         print(f"wrote {out}/result.npz, metrics.json" + ("" if args.no_plots else " and figures"))
+    if "animation" in payload:
+        print(f"wrote the animation {payload['animation']}")
     return code
+
+
+def add_animate_argument(p: argparse.ArgumentParser) -> None:
+    """``--animate OUT.html`` (run, compare): the arm following its run, in a browser."""
+    p.add_argument(
+        "--animate",
+        metavar="OUT.html",
+        help="write a self-contained HTML animation of the arm (the reference as a ghost arm); "
+        'needs the viz extra: pip install -e ".[viz]"',
+    )
 
 
 def add_simulation_arguments(p: argparse.ArgumentParser, *, dt_help: str) -> None:
@@ -282,4 +300,5 @@ def add_parsers(sub) -> None:
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--no-plots", action="store_true", help="with --out: skip the figures")
+    add_animate_argument(p)
     p.set_defaults(func=cmd_run)

@@ -27,6 +27,7 @@ def _split(text: str | None, cast=str) -> list | None:
 
 
 def cmd_sweep(args) -> int:
+    """``thesis-ctl sweep``: a grid of runs in parallel, one tidy table and a summary plot."""
     from thesis_ctl.sweep import load_grid, run_sweep
 
     overrides = {
