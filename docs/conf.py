@@ -59,7 +59,10 @@ html_title = f"thesis_ctl {release}"
 suppress_warnings = ["myst.xref_missing", "ref.footnote", "ref.python"]
 nitpicky = False
 
-#: Markdown guides other branches add; each is listed in the toctree when the file exists.
+#: Pages index.rst lists by name under "The thesis and the numbers".
+_REFERENCE_PAGES = ("thesis-errata", "validation", "performance")
+#: Markdown guides other branches add; each is listed in the toctree when the file exists (any
+#: other markdown page of docs/ is listed after them).
 OPTIONAL_GUIDES = ["writing-a-law", "arms"]
 
 #: Law family → (title, modules whose laws it holds, intro). A law whose module is in no family
@@ -173,6 +176,8 @@ def _generate() -> None:
 
     # --- the guides that exist
     guides = [g for g in OPTIONAL_GUIDES if (HERE / f"{g}.md").is_file()]
+    placed_md = {"getting-started", "controller", "reproduction", *_REFERENCE_PAGES, *guides}
+    guides += sorted(p.stem for p in HERE.glob("*.md") if p.stem not in placed_md)  # new pages
     text = ".. toctree::\n   :maxdepth: 1\n   :caption: Guides\n\n   controller\n"
     text += "".join(f"   {g}\n" for g in guides)
     _write(gen / "guides.inc", text)  # not a source suffix: only included by index.rst
