@@ -57,6 +57,7 @@ def _fmt(x: Any) -> str:
 
 
 def cmd_gains(args) -> int:
+    """``thesis-ctl gains``: the gains tuned from the arm's bounds, and the thesis's conditions."""
     from thesis_ctl.cli import parse_set
     from thesis_ctl.controllers import make
     from thesis_ctl.loading import load_robot
@@ -98,6 +99,7 @@ def cmd_gains(args) -> int:
 
 
 def add_parser(sub) -> None:
+    """Add ``gains`` to ``thesis-ctl``'s sub-commands."""
     p = sub.add_parser(
         "gains",
         help="a law's gains on an arm, the arm's bounds, the safe step and the thesis's "
