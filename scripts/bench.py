@@ -383,7 +383,7 @@ def main(argv=None) -> int:
         "rows": rows,
     }
     if issue_floor is not None:
-        print(f"\nreference floor on the Panda, 4 × aba + 1 × rnea from Python: {issue_floor:.1f} µs")
+        print(f"\nreference floor, Panda, 4 × aba + 1 × rnea from Python: {issue_floor:.1f} µs")
         out["issue_floor_panda_4aba_1rnea_us"] = issue_floor
     if args.mujoco and "panda" in arms and "computed_torque" in laws:
         plant, reference, row = ct_panda

@@ -152,7 +152,7 @@ def _damped_reference(robot: Robot, q0, t_eval):
 def test_damped_free_motion_matches_an_independent_integration(name, dt, tol):
     """Zero torque, URDF damping (Coulomb set to 0): against solve_ivp over 0.5 s.
 
-    xarm7 at 0.1 ms is the accuracy test of docs/plant.md; xarm7 at the default 1 ms shows the default
+    xarm7 at 0.1 ms: the accuracy test of docs/plant.md; xarm7 at the default 1 ms shows the default
     step stable and accurate with the damping treated exactly although dt·b·(M⁻¹)ᵢᵢ = 14.6 there
     (explicit RK4 with the damping in its stages blows up in 2 ms).
     """

@@ -4,7 +4,7 @@ The closed forms below are transcribed from the thesis text, independently of th
 and of ``thesis_ctl.regressors``. Pinocchio's M(q) (CRBA, armature included), C(q, v)
 (``computeCoriolisMatrix``, Christoffel form) and g(q) must equal them to 1e-9 at random states,
 except the documented deviations of the physical 2-DOF variants (urdf/README.md,
-docs/thesis-errata.md section A), which are asserted at their stated size. The arms are loaded with the
+thesis-errata A), which are asserted at their stated size. The arms are loaded with the
 project's ``load_robot``; its armature is checked against an independent reading of the
 transmissions, and its M against Pinocchio's own URDF parser.
 """

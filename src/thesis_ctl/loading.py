@@ -1,6 +1,7 @@
 """``load_robot``: from a URDF path, a bundled thesis arm or an example-robot-data name to a Robot.
 
-The pipeline never trusts the parsers (each rule and the parser pitfall behind it: ``docs/validation.md``):
+The pipeline never trusts the parsers (every rule, and the parser pitfall behind it:
+``docs/validation.md``):
 
 1. resolve the source to a file (``urdf/`` of this project, example-robot-data, or a path);
 2. parse the XML strictly and validate the tree, numbers and inertias
