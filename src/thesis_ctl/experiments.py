@@ -36,6 +36,8 @@ from pathlib import Path
 from typing import Any
 
 from thesis_ctl.errors import ConfigError
+from thesis_ctl.tuning import resolve_dt
+from thesis_ctl.tuning.references import reference_for
 
 __all__ = [
     "RunOutcome",
@@ -162,42 +164,9 @@ def lock_joints_tuple(locks) -> LockJoints | None:
     return tuple((str(k), None if v is None else float(v)) for k, v in items)
 
 
-def reference_for(robot, trajectory: str | None = None, seed: int = 0):
-    """The reference of ``trajectory`` for ``robot``; by default the arm's thesis signals (a
-    bundled thesis arm) or ``sines`` around its home posture (any other arm). Generic references
-    keep within half of each joint's URDF velocity limit and effort-allowed acceleration
-    (:func:`thesis_ctl.tuning.bounds.reference_caps`)."""
-    from thesis_ctl.trajectories import make_reference, thesis_default_letters
-
-    if trajectory:
-        spec = trajectory
-    elif robot.thesis_arm is not None:
-        spec = thesis_default_letters(robot.thesis_arm.removesuffix("_exact"))
-    else:
-        spec = "sines"
-    from thesis_ctl.tuning.bounds import reference_caps
-
-    v_cap, a_cap = reference_caps(robot)  # generic references within the arm's limits
-    return make_reference(
-        spec,
-        robot.n,
-        lower=robot.lower,
-        upper=robot.upper,
-        seed=seed,
-        centre=robot.q_home,
-        velocity_limit=v_cap,
-        acceleration_limit=a_cap,
-    )
-
-
 def law_step(controller, dt: float | None = None) -> float:
-    """The step a run uses: ``dt`` if given, else the law's step on this arm —
-    ``thesis_ctl.tuning.resolve_dt`` where that exists (the arm-derived safe step; a given
-    ``dt`` beyond it warns), else the law's ``recommended_dt``."""
-    try:
-        from thesis_ctl.tuning import resolve_dt  # type: ignore[import-not-found,unused-ignore]
-    except ImportError:
-        return float(dt) if dt is not None else float(type(controller).recommended_dt)
+    """The step a run uses: ``dt`` if given (beyond the arm's safe step it warns), else the
+    law's safe step on this arm (:func:`thesis_ctl.tuning.resolve_dt`)."""
     return float(resolve_dt(controller, dt))
 
 

@@ -394,13 +394,11 @@ def animate(
     ConfigError
         No run, runs of different arms, or no robot to draw.
     """
-    from thesis_ctl.result import atomic_write_text
+    from thesis_ctl.atomic import atomic_write_text
 
     _meshcat()
-    from thesis_ctl.result import SimulationResult
-
     results: list[SimulationResult] = (
-        [result] if isinstance(result, SimulationResult) else list(result)
+        list(result) if isinstance(result, Sequence) else [result]
     )
     if not results:
         raise ConfigError("animation: no result to animate")

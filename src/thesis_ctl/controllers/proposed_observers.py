@@ -79,19 +79,6 @@ class SubsetParameterization(Parameterization):
         return f"{self.base.describe()} without {', '.join(self.dropped)}, p = {self.p}"
 
 
-def _generic_k2(robot: Robot, rate: float = 300.0) -> np.ndarray:
-    """K2 = c·diag(M) at mid-range, c = min(20, rate/λmax(M⁻¹ diag M)): the K_D of
-    :func:`~thesis_ctl.controllers.adaptive.generic_pd` (c = 20), lowered until the fastest mode
-    of M⁻¹K2 is ``rate`` 1/s (≈ 270 1/s for the printed K2 = 200 on the vertical arm)."""
-    _, kd = generic_pd(robot)
-    lo = np.where(np.isfinite(robot.lower), robot.lower, 0.0)
-    hi = np.where(np.isfinite(robot.upper), robot.upper, 0.0)
-    M = robot.M(0.5 * (lo + hi))
-    d = np.asarray(kd, dtype=float) / 20.0  # generic_pd's (floored) diagonal of M
-    kappa = float(np.max(np.linalg.eigvals(np.linalg.solve(M, np.diag(d))).real))
-    return min(20.0, rate / kappa) * d
-
-
 # =============================================================================================
 # 4.2.1 and 4.2.2: adaptive control with a sliding observer
 # =============================================================================================

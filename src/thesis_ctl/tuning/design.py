@@ -158,11 +158,9 @@ def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGET
             out["lambda01"] = 0.5
         return out
     if law_id in ("observer_uncertainty", "observer_tracking"):
-        from thesis_ctl.controllers.proposed_observers import _generic_k2
-
         b = arm_bounds(robot)
         out = {
-            "K2": _generic_k2(robot),
+            "K2": observer_k2(robot),
             "Lam": 5.0,
             "Lam1": 1.0,
             "Lam2": 1.0,
@@ -194,3 +192,18 @@ def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGET
             "sigma2": 8.0,
         }
     raise KeyError(law_id)
+
+
+def observer_k2(robot: Robot, rate: float = 300.0) -> np.ndarray:
+    """K2 = c·diag(M) at mid-range, c = min(20, rate/λmax(M⁻¹ diag M)): the K_D of
+    :func:`~thesis_ctl.controllers.adaptive.generic_pd` (c = 20), lowered until the fastest mode
+    of M⁻¹K2 is ``rate`` 1/s (≈ 270 1/s for the printed K2 = 200 on the vertical arm)."""
+    from thesis_ctl.controllers.adaptive import generic_pd
+
+    _, kd = generic_pd(robot)
+    lo = np.where(np.isfinite(robot.lower), robot.lower, 0.0)
+    hi = np.where(np.isfinite(robot.upper), robot.upper, 0.0)
+    M = robot.M(0.5 * (lo + hi))
+    d = np.asarray(kd, dtype=float) / 20.0  # generic_pd's (floored) diagonal of M
+    kappa = float(np.max(np.linalg.eigvals(np.linalg.solve(M, np.diag(d))).real))
+    return min(20.0, rate / kappa) * d

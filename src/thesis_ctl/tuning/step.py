@@ -107,8 +107,8 @@ def _probe(controller: Controller, dt: float, dt_min: float) -> float:
     (plant = model, θ̂(0) = 0, the default reference) for PROBE_DURATION s and halve the step,
     at most PROBE_HALVINGS times (not below PROBE_FLOOR), until the run does not diverge; if it
     still diverges the step is not the cause, and the linear-mode step is returned."""
-    from thesis_ctl.experiments import reference_for
     from thesis_ctl.simulate import simulate
+    from thesis_ctl.tuning.references import reference_for
 
     plant = controller.robot.copy()
     ref = reference_for(plant)
