@@ -420,9 +420,9 @@ def test_compare_and_sweep_exit_3_when_any_run_diverged(user_laws, capsys):
 
 def test_reproduce_exit_code_counts_only_unexpected_failures(monkeypatch, tmp_path, capsys):
     import thesis_ctl.reproduce as rp
-    from thesis_ctl.cli.compare import exit_code, run_problems
+    from thesis_ctl.cli.compare import exit_code
     from thesis_ctl.experiments import RunOutcome, RunSpec
-    from thesis_ctl.reproduce import TableResult
+    from thesis_ctl.reproduce import TableResult, run_problems
     from thesis_ctl.thesis_tables import TABLES
 
     def outcome(law, status):

@@ -21,12 +21,6 @@ from thesis_ctl.errors import EXIT_DIVERGED, EXIT_INTERNAL, ConfigError
 
 TABLE_IDS = ["II", "III", "IV", "V", "VI", "VII", "VIII", "IX"]
 
-#: Law ids whose divergence in ``reproduce`` is documented and expected (the printed
-#: adaptation 3.6 of ``accel_printed`` exists to show the printed law failing). The reproduce
-#: module refines this with ``run_problems(results) -> (expected, failures)`` where it has one.
-EXPECTED_DIVERGING_LAWS = ("accel_printed",)
-
-
 def exit_code(outcomes) -> int:
     """1 if any run raised, else 3 if any diverged, else 0 (outcomes or problem dicts)."""
     statuses = {o["status"] if isinstance(o, dict) else o.status for o in outcomes}
@@ -36,41 +30,9 @@ def exit_code(outcomes) -> int:
 
 
 # ----------------------------------------------------------------------------- reproduce
-def run_problems(results) -> tuple[list[dict], list[dict]]:
-    """(expected, failures): the runs of ``reproduce(...)`` that did not finish cleanly, split
-    into documented divergences and everything else — ``thesis_ctl.reproduce.run_problems``
-    where it exists, else :data:`EXPECTED_DIVERGING_LAWS` decides."""
-    from thesis_ctl import reproduce as rp
-
-    hook = getattr(rp, "run_problems", None)
-    if hook is not None:
-        return hook(results)
-    expected: list[dict] = []
-    failures: list[dict] = []
-    for t, res in results.items():
-        for step, outcomes in (("dt", res.coarse), ("dt/2", res.fine)):
-            for key, o in outcomes.items():
-                if o.status == "ok":
-                    continue
-                div = o.divergence or {}
-                ok = o.status == "diverged" and o.spec.law in EXPECTED_DIVERGING_LAWS
-                item = {
-                    "table": t,
-                    "run": key,
-                    "law": o.spec.law,
-                    "step": step,
-                    "status": o.status,
-                    "t": div.get("t"),
-                    "cause": (o.error or "").splitlines()[0] if o.error else div.get("cause"),
-                    "expected": "documented" if ok else None,
-                }
-                (expected if ok else failures).append(item)
-    return expected, failures
-
-
 def cmd_reproduce(args) -> int:
     from thesis_ctl.experiments import remove_stale_temporaries
-    from thesis_ctl.reproduce import reproduce
+    from thesis_ctl.reproduce import reproduce, run_problems
 
     out = out_dir(args.out)
     assert out is not None
@@ -88,7 +50,7 @@ def cmd_reproduce(args) -> int:
         **kwargs,
     )
     wall = time.perf_counter() - t0
-    expected, failures = run_problems(results)
+    expected, failures = run_problems(results)  # documented divergences vs failures
     msg = f"reproduced Table(s) {', '.join(results)} in {wall:.1f} s"
     if expected:
         laws = ", ".join(sorted({p["law"] for p in expected}))
