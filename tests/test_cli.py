@@ -326,6 +326,19 @@ def user_laws(tmp_path, monkeypatch):
     sys.modules.pop("my_laws", None)
 
 
+def test_gains_takes_a_user_law_and_locks(user_laws, capsys):
+    code, out, _ = run_cli(
+        capsys, "gains", "--robot", "thesis_2dof_vertical", "--controller",
+        "my_laws:InverseDynamics", "--json",
+    )  # fmt: skip
+    assert code == 0 and json.loads(out)["controller"] == "user_inverse_dynamics"
+    code, out, _ = run_cli(
+        capsys, "gains", "--robot", "ur5", "--lock-joints", "wrist_3_joint=0.25",
+        "--controller", "computed_torque", "--json",
+    )  # fmt: skip
+    assert code == 0 and len(json.loads(out)["bounds"]["velocity_limit"]) == 5
+
+
 def test_user_law_on_run_compare_and_sweep(user_laws, capsys):
     law = "my_laws:InverseDynamics"
     code, out, _ = run_cli(

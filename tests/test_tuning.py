@@ -122,7 +122,7 @@ def test_safe_dt_is_stable_and_four_times_it_diverges():
 def test_gains_command_json_and_text(capsys):
     assert main(["gains", "--robot", "ur5", "--controller", "observer_uncertainty", "--json"]) == 0
     rep = json.loads(capsys.readouterr().out)
-    assert rep["gains_source"].startswith("designed")
+    assert rep["gains_source"].startswith("the law's generic_gains")
     assert rep["safe_dt"] > 0 and rep["bounds"]["lam_min"] > 0
     printed = next(c for c in rep["conditions"] if c["name"] == "printed 4.37a")
     assert printed["satisfiable"] is False and printed["margin"] < 0

@@ -3,8 +3,9 @@ thesis's tables, sweep a grid, cross-check regressors.
 
 One module per command family (:mod:`~thesis_ctl.cli.run`: list and run;
 :mod:`~thesis_ctl.cli.compare`: compare and reproduce; :mod:`~thesis_ctl.cli.sweep`;
-:mod:`~thesis_ctl.cli.crosscheck`), sharing :mod:`~thesis_ctl.cli.common` (the parser class,
-argument types, the output-folder check, tables). A family adds its sub-commands with
+:mod:`~thesis_ctl.cli.crosscheck`; :mod:`~thesis_ctl.cli.gains`), sharing
+:mod:`~thesis_ctl.cli.common` (the parser class, argument types, the output-folder check,
+tables). A family adds its sub-commands with
 ``add_parsers(sub)`` and lists itself in :data:`COMMAND_MODULES`.
 
 Exit codes (:mod:`thesis_ctl.errors`): 0 success; 1 an unexpected internal error (or a run that
@@ -34,9 +35,8 @@ COMMAND_MODULES = (
     "thesis_ctl.cli.compare",
     "thesis_ctl.cli.crosscheck",
     "thesis_ctl.cli.sweep",
+    "thesis_ctl.cli.gains",
 )
-#: Modules that add a command where they exist (``add_parsers(sub)`` or ``add_parser(sub)``).
-OPTIONAL_COMMAND_MODULES = ("thesis_ctl.tuning.report",)  # `gains`
 
 
 def build_parser() -> CliParser:
@@ -54,14 +54,6 @@ def build_parser() -> CliParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMAND_MODULES:
         importlib.import_module(name).add_parsers(sub)
-    for name in OPTIONAL_COMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name is not None and name.startswith(exc.name):
-                continue  # not in this version
-            raise
-        (getattr(module, "add_parsers", None) or module.add_parser)(sub)
     return parser
 
 
