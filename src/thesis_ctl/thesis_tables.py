@@ -15,6 +15,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 __all__ = [
+    "DT",
+    "DURATION",
+    "EXPECTED_DIVERGENCES",
+    "METRIC_NAMES",
+    "NOTES",
     "NOT_VARIED",
     "TABLES",
     "UNPRINTED",
@@ -757,7 +762,102 @@ NOT_VARIED: dict[str, str] = {
     "that start (x̃1(0) = 0); they are of the order of the 100 % that x̂1(0) = 0 would give "
     "(r(0) = max|r| for signals I and J, eq. 5.10, lines 1494–1496). The laws have no option "
     "for another start yet, so the bands do not vary it.",
-    "simulation length (every table)": "Not printed; :data:`thesis_ctl.reproduce.DURATION` "
+    "simulation length (every table)": "Not printed; :data:`DURATION` "
     "states ours. The maxima are taken over the whole run, so a longer run can only raise "
     "them; not varied, to keep --bands affordable.",
+}
+
+
+# ----------------------------------------------------------------- settings and prose of the
+# reproduction (what the report says beside each table; used by thesis_ctl.reproduce)
+#: Simulated time per table (s): signals A–C have a 1 s period and D–F settle within 2 s; G–H
+#: reach their final value at 1.5 s; I and J have periods 6.67 s and 2.86 s.
+DURATION = {
+    "II": 3.0,
+    "III": 3.0,
+    "IV": 3.0,
+    "V": 10.0,
+    "VI": 10.0,
+    "VII": 10.0,
+    "VIII": 10.0,
+    "IX": 10.0,
+}
+
+#: Step per table (s); every run is repeated at dt/2. The sliding-observer adaptive laws of
+#: Tables V–VI need a small step: with Table V's gains the observer's +K2·S′ coupling (K2 = 200)
+#: is cancelled only by the sliding mode's equivalent control, which a 1 ms step does not
+#: resolve (the run diverges; see tests/test_baselines.py).
+DT = {
+    "II": 1e-3,
+    "III": 1e-3,
+    "IV": 1e-3,
+    "V": 2.5e-4,
+    "VI": 2.5e-4,
+    "VII": 1e-3,
+    "VIII": 1e-3,
+    "IX": 1e-3,
+}
+
+METRIC_NAMES = {
+    "tracking_error_pct": "Tracking error (%)",
+    "velocity_error": "Velocity error (rad/s)",
+    "observation_error_pct": "Observation error, position (%)",
+    "velocity_observation_error": "Velocity observation error (rad/s)",
+}
+
+#: Explanations we can give for differences between print and measurement, per table.
+NOTES = {
+    "II": "Why print and measurement differ: k_g is not printed (we use 1000, the law's default "
+    "on this arm) and the errors scale with it; which printed gain setting belongs to which "
+    "signal is not stated (we use the first for the cosine, the second for the exponential "
+    "signals). `accel` adapts as its Lyapunov function requires (errata C7): with the printed "
+    "K3 (≤ 0.06, against M of order 100) it is Whitcomb's law plus a tiny K3(r̈ − q̈), so its "
+    "numbers are Whitcomb's within a fraction of a percent — the printed improvement cannot come "
+    "from K3 this small. `accel_printed` is the printed adaptation 3.6: from θ̂(0) = 0 it never "
+    "adapts (M̂ = 0 makes P = 0), from ½θ* it diverges on the cosine signals. The printed table "
+    "contradicts its own claim on joint 3 of the exponential signal with θ̂(0) = 0.",
+    "III": "Why print and measurement differ: the simulations' payload mass and initial estimate "
+    "are not printed (we use m_p = 0.5 kg and θ̂(0) = 0); our URDF deviates from the printed M "
+    "(errata A2: const(M12) −0.047, M22 +0.093, since no serial chain has const(M12) > M22); "
+    "signal G's rise constant is corrected (errata D2). G's velocity jumps by 0.42 rad/s at "
+    "t = 0.4 s: that jump is the joint-1 velocity error of every law, printed and measured "
+    "alike, and it dominates our tracking errors. The estimated payload (figure) need not "
+    "approach m_p: in this parameterization m_p is not identifiable (crosscheck: rank 4 of 5); "
+    "the payload study below estimates it where it is.",
+    "IV": "`bounded` is the adaptive-bounding reading consistent with A3 (bounds per joint, "
+    "errata C11), not the printed law; `bounded_printed` is the print taken literally (5.15's "
+    "W, 7 estimates, θ̂' = −k_g WᵀS, errata C11b), shown beside it with the same printed "
+    "numbers. Berghuis (Table III) is the comparison.",
+    "V": "The sliding-observer adaptive laws need a small step with the printed gains (at 1 ms "
+    "they diverge, errata C14) and chatter at the step scale, so their maxima change with dt "
+    "(step-size column). The printed position-observation errors (93–108 % of the input) mean "
+    "the thesis's observer never reached its sliding patch; ours does (x̃1 ≈ 0). With the same "
+    "gains the two laws differ only by r̈ feed-forward and the uncertainty bound, and their "
+    "numbers come out close: the printed improvement is not reproduced.",
+    "VI": "As Table V. The comparison is with Table V's Canudas [10] column.",
+    "VII": "The model is known (as the text says); the observers start at the measured position "
+    "and at ṙ(0), and e(0) = 0. Then e = x̃ = 0 is an invariant state of [8]'s law, which tracks "
+    "exactly (rounding-level numbers), while the extended observer feeds r̈ forward on top of "
+    "the model's prediction (r̈ counted twice, errata C16), so e = x̃ = 0 is not an equilibrium "
+    "of it. The initial observer error behind the printed [8] column is not stated.",
+    "VIII": "τ_d = 0.05 (cos 2t + cos 3t) as printed, subtracted by the control law (4.71) from "
+    "an undisturbed plant (errata C17: the only reading consistent with 4.71–4.76b and A7). "
+    "The comparison is with Table VII's proposed column.",
+    "IX": "The settings column prints ε₀ = 0.045, K1 = diag[10, 5], K2 = diag[5, 1], σ_n = 9000 "
+    "once for the table; each is applied to the laws that have that gain; ε₀ is Whitcomb's, the "
+    "Berghuis group keeps λ₀ = 0.5 (errata C6). k_g is not printed (10⁴). With these weak "
+    "gains (K1 = diag[10, 5] against gravity torques of order 80 N·m) the errors are set by "
+    "how fast θ̂ learns gravity; `accel` equals Whitcomb (K3 not printed: 0.001) and "
+    "`accel_printed` never adapts from θ̂(0) = 0; case 2's V̇ is indefinite with K2 = diag[5, "
+    "1] (errata C9, C12). `bounded_printed` (errata C11b) has no gravity column in 5.15's W, "
+    "so on this vertical arm only the PD terms and the adaptation of M and C entries act.",
+}
+
+
+#: Runs that diverge because the printed text they implement does (table, run key) → why.
+#: Only these count as expected: any other run that does not finish cleanly is a failure
+#: (``thesis-ctl reproduce`` exits 3).
+EXPECTED_DIVERGENCES = {
+    ("II", "cosine/half/accel_printed"): "the printed adaptation 3.6 diverges from θ̂(0) = ½θ* "
+    "on the cosine signals (its V̇ tacitly sets M̂ = M; errata C7)",
 }
