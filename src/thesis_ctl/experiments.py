@@ -253,7 +253,8 @@ class RunSpec:
         Send the recorded :class:`~thesis_ctl.result.SimulationResult` back in the outcome.
     options
         Further keywords of :func:`thesis_ctl.simulate` (plain JSON values), e.g. plant
-        options a command adds.
+        options a command adds, or ``control_period`` (sampled-data control; with ``dt=None``
+        the plant step is then the largest one ≤ the law's step that divides the period).
     """
 
     key: str
@@ -367,6 +368,10 @@ def simulate_spec(spec: RunSpec, *, progress: bool = False):
     extra = {"parameterization": spec.parameterization} if adaptive else {}
     law = cls(model, **extra, **spec.gains)
     dt = law_step(law, spec.dt)
+    Ts = spec.options.get("control_period")
+    if Ts is not None and spec.dt is None and isinstance(Ts, (int, float)) and Ts > 0:
+        # sampled-data control: the largest plant step ≤ the law's that divides Ts
+        dt = Ts / max(1, math.ceil(Ts / dt * (1.0 - 1e-9)))
     record_every = spec.record_every or max(1, round(1e-3 / dt))
     change = None
     if spec.payload_step is not None:

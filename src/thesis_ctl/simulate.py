@@ -22,6 +22,19 @@ sgn(·) have discontinuous right-hand sides (Filippov solutions); they must be i
 fixed step, which is reported in the result, unless the law instance says it is smooth
 (:attr:`~thesis_ctl.controllers.base.Controller.is_smooth`, e.g. a boundary layer is set).
 
+Sampled-data mode (``control_period=Ts``; default None: the law is evaluated at every stage,
+continuously, as the thesis and the reproduction do). A digital controller: at the sample
+instants t_k = k·Ts only, the sensor measures (q, q̇) (noise and quantisation taken at t_k) and
+the law computes ``tau_k, zdot_k = law.calc(t_k, z_k, meas_k, ref(t_k))``; τ_k is held (zero-order
+hold) over [t_k, t_k + Ts) while the plant integrates with its own step dt (Ts a multiple of dt),
+and the law's own state advances once per sample by forward Euler,
+z_{k+1} = z_k + Ts·ż_k (z is constant in between; for each law's state this is the explicit
+discretisation, see docs/sampled-data.md for where an exact one would differ). The recorded τ is
+the held τ_k, the recorded z is z_k. An acceleration-feedback law has its algebraic loop solved
+at the sample as in continuous mode: q̈ₘ is the plant's acceleration at t_k under the τ_k being
+computed (an accelerometer read after the new torque is applied; no one-sample delay). The
+divergence checks still run after every plant step.
+
 Divergence (checked after every step by one monitor) — a non-finite state, |q| or |z| beyond a
 bound, |q̇| beyond the model's velocity limits by a margin, an indefinite M(q) of a plant not known
 to be physical, or energy growing in a step with no input power — stops the run with
@@ -177,6 +190,7 @@ def simulate(
     atol: float | None = None,
     friction: bool = True,
     torque_limits: bool = False,
+    control_period: float | None = None,
 ) -> SimulationResult:
     """Simulate ``controller`` on ``plant`` tracking ``reference``.
 
@@ -222,6 +236,12 @@ def simulate(
         default); False: the ideal rigid-body plant. See :mod:`thesis_ctl.plant`.
     torque_limits
         Clip τ at the URDF effort limits; ``meta["saturation"]`` records when and how much.
+    control_period
+        Ts, s: sampled-data control (see the module docstring): the law is evaluated at
+        t_k = k·Ts only, τ held over the period (zero-order hold), its state z advanced by forward
+        Euler z_{k+1} = z_k + Ts·ż_k; the plant still integrates with ``dt`` (Ts must be an
+        integer multiple of ``dt``, within 10⁻⁹ relative). None (default): continuous evaluation,
+        at every integrator stage. Not with ``solve_ivp``.
 
     Returns
     -------
@@ -237,6 +257,7 @@ def simulate(
     t_wall = time.perf_counter()
     opts = _integrator(integrator, method, record_every, rtol, atol)
     _check_inputs(plant, controller, reference, duration, dt, opts)
+    period_steps = _period_steps(control_period, dt, opts)
     check = check or DivergenceCheck()
     measurement = measurement or MeasurementModel()
     n = plant.n
@@ -259,6 +280,9 @@ def simulate(
         dt=dt,
     )
     # --- end plant hook ---
+    if period_steps is not None:
+        # sampled data: every stage holds the last sample's τ; the law runs in sim.sample
+        sim.stage = sim.held_stage  # type: ignore[method-assign]
     every = int(opts.record_every)
     n_rec = n_steps // every + (1 if n_steps % every else 0) + 1
     rec = _Recorder(
@@ -281,6 +305,7 @@ def simulate(
         "method": opts.method,
         "dt": dt,
         "duration": n_steps * dt,
+        "control_period": None if control_period is None else float(control_period),
         "theta0": theta0 if isinstance(theta0, str) else "array",
         "measurement": measurement.to_dict(),
         "payload_change": None if payload_change is None else payload_change.__dict__,
@@ -292,7 +317,18 @@ def simulate(
             if opts.method == "solve_ivp":
                 _run_ivp(sim, x, n_steps, dt, every, rec, opts.rtol, opts.atol)
             else:
-                _run_fixed(sim, x, n_steps, dt, every, rec, opts.method, payload_change, report)
+                _run_fixed(
+                    sim,
+                    x,
+                    n_steps,
+                    dt,
+                    every,
+                    rec,
+                    opts.method,
+                    payload_change,
+                    report,
+                    (period_steps, control_period),
+                )
         except _NUMERIC_FAULTS as exc:
             # e.g. a singular matrix inside a law: the run has left the region where its numbers
             # mean anything; report it like any divergence (time of the last recorded sample)
@@ -360,6 +396,28 @@ def _check_inputs(plant, controller, reference, duration, dt, opts: Integrator) 
         )
 
 
+def _period_steps(control_period, dt: float, opts: Integrator) -> int | None:
+    """Plant steps per control period Ts (None: continuous control); ConfigError if Ts is not an
+    integer multiple of dt (within 10⁻⁹ relative) or the integrator is ``solve_ivp``."""
+    if control_period is None:
+        return None
+    Ts = control_period
+    if isinstance(Ts, bool) or not (isinstance(Ts, (int, float)) and math.isfinite(Ts) and Ts > 0):
+        raise ConfigError(f"control_period must be a positive number of seconds, got {Ts!r}")
+    if opts.method == "solve_ivp":
+        raise ConfigError(
+            "control_period (sampled-data control) needs a fixed plant step: use method='rk4' "
+            "or 'euler', not 'solve_ivp'"
+        )
+    m = round(Ts / dt)
+    if m < 1 or abs(m * dt - Ts) > 1e-9 * Ts:
+        raise ConfigError(
+            f"control_period Ts = {Ts!r} s must be an integer multiple of the plant step "
+            f"dt = {dt!r} s (dt ≤ Ts; Ts/dt = {Ts / dt:.12g})"
+        )
+    return int(m)
+
+
 def _initial_state(plant, controller, reference, q0, v0, initial_error, theta0):
     """x(0) = [q(0), v(0), z(0)] and θ* (None for a law that does not adapt)."""
     n = plant.n
@@ -396,9 +454,9 @@ class _Loop:
     """The right-hand side of the closed loop: reference, sensor, law, plant.
 
     :meth:`stage` is the one right-hand side every integrator calls: sensor, then the law
-    (``self.calc``, or the acceleration loop :meth:`_resolve_acceleration`), then the plant. A
-    sampled-data mode would evaluate the law at the sample instants only and hold τ over the
-    period, calling only the plant part at the other stages. The plant's forward dynamics is
+    (``self.calc``, or the acceleration loop :meth:`_resolve_acceleration`), then the plant. The
+    sampled-data mode replaces it by :meth:`held_stage` (the plant under the held τ) and
+    evaluates the law in :meth:`sample` at the sample instants only. The plant's forward dynamics is
     :meth:`plant_acceleration` (the one place where the plant model is integrated: a plant with
     friction or effort limits changes it; the acceleration loop also uses M(q) and h(q, q̇)).
 
@@ -419,6 +477,10 @@ class _Loop:
         self.n2 = 2 * plant.n
         self.accel = "a" in controller.measures
         self.zero_n = np.zeros(self.n)
+        self.zero_nz = np.zeros(controller.nz)
+        # sampled-data mode (simulate's control_period): the held τ and measurement, and ż
+        self.held: tuple[np.ndarray, Measurement] | None = None
+        self.zdot_held = self.zero_nz
         self.monitor = _Monitor(plant, controller.nz, check)
         # two-entry cache of the reference, keyed by the exact float time; a Reference returns
         # fresh arrays, which are made read-only so that no law can alter a cached value
@@ -478,6 +540,48 @@ class _Loop:
                 u = tau + tau_d
                 a = self.plant_acceleration(q, v, u)
         return np.concatenate((v, a, zdot)), tau, u, a, meas, tau_d
+
+    def sample(self, t: float, x: np.ndarray, k: int, ref) -> None:
+        """Sampled-data mode: measure at the sample instant t (step k), evaluate the law once,
+        and hold its τ (and ż, for the forward-Euler update of z at the next sample)."""
+        n = self.n
+        q = x[:n]
+        v = x[n : self.n2]
+        z = x[self.n2 :]
+        meas = self.sensor(k, q, v)
+        if self.accel:
+            tau_d = self.zero_n if self.dist is None else np.asarray(self.dist(t), dtype=float)
+            _, tau, zdot = self._resolve_acceleration(t, q, v, z, meas, ref, tau_d, k)
+        else:
+            tau, zdot = self.calc(t, z, meas, ref)
+        tau = np.array(tau, dtype=float)  # a copy: the held value is the law's at t_k
+        tau.flags.writeable = False
+        self.held = (tau, meas)
+        self.zdot_held = np.array(zdot, dtype=float)
+
+    def held_stage(self, t: float, x: np.ndarray, k: int, ref):
+        """:meth:`stage` of the sampled-data mode: the plant under the held τ, ż = 0 (z changes
+        at the samples only). Same return values as :meth:`stage`."""
+        n = self.n
+        q = x[:n]
+        v = x[n : self.n2]
+        held = self.held
+        assert held is not None, "sample() runs before the first held stage"
+        tau, meas = held
+        if self.dist is None:
+            tau_d = self.zero_n
+            u = tau
+        else:
+            tau_d = np.asarray(self.dist(t), dtype=float)
+            u = tau + tau_d
+        a = self.plant_acceleration(q, v, u)
+        return np.concatenate((v, a, self.zero_nz)), tau, u, a, meas, tau_d
+
+    def advance_state(self, x: np.ndarray, Ts: float) -> np.ndarray:
+        """x with the law's state advanced over one period: z_{k+1} = z_k + Ts·ż_k."""
+        x = x.copy()
+        x[self.n2 :] += Ts * self.zdot_held
+        return x
 
     def plant_acceleration(self, q: np.ndarray, v: np.ndarray, u: np.ndarray) -> np.ndarray:
         """The plant's forward dynamics q̈ = ABA(q, q̇, u) for the input torque u."""
@@ -715,7 +819,12 @@ class _StageReferences:
         self.k0, self.k1 = k0, k1
 
 
-def _run_fixed(sim: _Loop, x, n_steps, dt, every, rec, method, payload_change, report):
+def _run_fixed(
+    sim: _Loop, x, n_steps, dt, every, rec, method, payload_change, report, sampling=(None, None)
+):
+    """The fixed-step loop; ``sampling`` = (plant steps per control period, Ts) or (None, None)
+    for continuous control."""
+    m, Ts = sampling
     stage = sim.stage
     verify = sim.monitor.verify
     add = rec.add
@@ -735,6 +844,10 @@ def _run_fixed(sim: _Loop, x, n_steps, dt, every, rec, method, payload_change, r
             sim.set_plant(sim.plant.with_payload(pending.mass, pending.frame, pending.offset))
             pending = None
         r1, r2, r4 = refs(k)
+        if m is not None and k % m == 0:  # a sample instant t_k
+            if k:
+                x = sim.advance_state(x, Ts)
+            sim.sample(t, x, k, r1)
         k1, tau, u1, a, meas, tau_d = stage(t, x, k, r1)
         if k % every == 0:
             add(t, x, tau, a, meas, tau_d, r1)
@@ -761,6 +874,9 @@ def _run_fixed(sim: _Loop, x, n_steps, dt, every, rec, method, payload_change, r
             report(k / n_steps)
     t_end = n_steps * dt
     r_end = refs(n_steps)[0]
+    if m is not None and n_steps % m == 0:
+        x = sim.advance_state(x, Ts)
+        sim.sample(t_end, x, n_steps, r_end)
     _, tau, _, a, meas, tau_d = stage(t_end, x, n_steps, r_end)
     add(t_end, x, tau, a, meas, tau_d, r_end)
 

@@ -111,6 +111,9 @@ def run_key(spec: RunSpec) -> str:
         "auto" if spec.dt is None else repr(float(spec.dt)),
         spec.method,
     ]
+    rate = spec.options.get("control_period")
+    if rate is not None:
+        parts.append(f"Ts={float(rate)!r}")
     if spec.lock_joints is not None:
         parts.append("lock=" + ",".join(f"{k}={v!r}" for k, v in spec.lock_joints))
     return "|".join(parts)
@@ -130,6 +133,7 @@ class Grid:
     trajectory: str | None = None
     method: str = "rk4"
     lock_joints: dict[str, float | None] | None = None
+    control_rate: float | None = None
 
     def validate(self) -> Grid:
         """Check every axis and setting; resolve the laws and load every arm once.
@@ -171,6 +175,16 @@ class Grid:
             raise ConfigError(f"sweep: dt must be in (0, duration], got {self.dt!r}")
         if self.method not in METHODS:
             raise ConfigError(f"sweep: method must be one of {METHODS}, got {self.method!r}")
+        rate = self.control_rate
+        if rate is not None and not (
+            isinstance(rate, (int, float))
+            and not isinstance(rate, bool)
+            and math.isfinite(rate)
+            and rate > 0
+        ):
+            raise ConfigError(f"sweep: control_rate must be a positive number of Hz, got {rate!r}")
+        if rate is not None and self.method == "solve_ivp":
+            raise ConfigError("sweep: control_rate needs a fixed step (method rk4 or euler)")
         if isinstance(self.lock_joints, str):
             from thesis_ctl.loading import parse_lock_joints
 
@@ -188,6 +202,7 @@ class Grid:
         from thesis_ctl.experiments import lock_joints_tuple, resolve_controller
 
         locks = lock_joints_tuple(self.lock_joints)
+        options = {} if self.control_rate is None else {"control_period": 1.0 / self.control_rate}
         out: dict[str, RunSpec] = {}
         for law in self.controllers:
             adaptive = bool(resolve_controller(law).adaptive)
@@ -207,6 +222,7 @@ class Grid:
                                 velocity_noise=float(noise),
                                 seed=int(seed),
                                 lock_joints=locks,
+                                options=dict(options),
                             )
                             key = run_key(spec)
                             out.setdefault(key, _with_key(spec, key))
@@ -268,6 +284,7 @@ def load_grid(
                     "trajectory",
                     "method",
                     "lock_joints",
+                    "control_rate",
                 )
                 if k in values
             },
@@ -296,6 +313,7 @@ def row_of(outcome: RunOutcome) -> dict[str, Any]:
         "dt": outcome.dt if outcome.dt is not None else spec.dt,
         "trajectory": spec.trajectory,
         "method": spec.method,
+        "control_rate": _rate(spec),
         "metrics": outcome.metrics or None,
         "n": len(outcome.metrics["tracking_error_pct"]) if outcome.metrics else None,
         "wall_time": outcome.wall_time,
@@ -313,6 +331,12 @@ def row_of(outcome: RunOutcome) -> dict[str, Any]:
             diverged_at=None,
         )
     return row
+
+
+def _rate(spec: RunSpec) -> float | None:
+    """The control rate of a sampled-data run, Hz (None: continuous control)."""
+    Ts = spec.options.get("control_period")
+    return None if Ts is None else 1.0 / float(Ts)
 
 
 # ----------------------------------------------------------------------------- storage
@@ -384,6 +408,7 @@ def _table(rows: Sequence[dict[str, Any]]):
             error=row.get("error") or "",
             diverged_at=row.get("diverged_at"),
             n=row.get("n"),
+            control_rate=row.get("control_rate"),
             wall_time=row.get("wall_time"),
         )
         metrics = row.get("metrics") or {}

@@ -104,9 +104,12 @@ def spec_from_args(
 
 
 def plant_options(args) -> dict:
-    """simulate() keywords of --no-friction / --torque-limits (only those that differ from the
-    defaults, so that a spec without them is unchanged)."""
+    """simulate() keywords of --no-friction / --torque-limits / --control-rate (only those that
+    differ from the defaults, so that a spec without them is unchanged)."""
     opts: dict = {}
+    rate = getattr(args, "control_rate", None)
+    if rate is not None:
+        opts["control_period"] = 1.0 / rate
     if getattr(args, "no_friction", False):
         opts["friction"] = False
     if getattr(args, "torque_limits", False):
@@ -144,6 +147,7 @@ def cmd_run(args) -> int:
         "duration": result.meta["duration"],
         "dt": result.meta["dt"],
         "method": result.meta["method"],
+        "control_period": result.meta.get("control_period"),
         "gains": result.meta["gains"],
         "metrics": metrics,
         "diverged": div is not None,
@@ -177,6 +181,11 @@ def cmd_run(args) -> int:
     print(
         f"{payload['controller']} on {plant_name}, reference {reference.name}, "
         f"{result.meta['duration']:g} s, {result.meta['method']} dt = {result.meta['dt']:g} s"
+        + (
+            f", law sampled every {payload['control_period']:g} s (τ held)"
+            if payload["control_period"]
+            else ""
+        )
     )
     if div is not None:
         print(f"DIVERGED at t = {div['t']:.4g} s: {div['cause']} (metrics up to there)")
@@ -246,6 +255,20 @@ def add_simulation_arguments(p: argparse.ArgumentParser, *, dt_help: str) -> Non
         "--torque-limits",
         action="store_true",
         help="clip τ at the URDF effort limits; the metrics report the saturated fraction",
+    )
+    add_control_rate_argument(p)
+
+
+def add_control_rate_argument(p: argparse.ArgumentParser) -> None:
+    """``--control-rate HZ``: sampled-data control (see docs/sampled-data.md)."""
+    p.add_argument(
+        "--control-rate",
+        type=positive_float,
+        default=None,
+        metavar="HZ",
+        help="sampled-data control: evaluate the law at HZ only, τ held in between (zero-order "
+        "hold), its state advanced by forward Euler; the plant step must divide 1/HZ (default "
+        "--dt: the largest divisor ≤ the law's step). Default: continuous",
     )
 
 

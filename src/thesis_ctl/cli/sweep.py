@@ -12,6 +12,7 @@ from thesis_ctl.cli.common import (
     positive_float,
     positive_int,
 )
+from thesis_ctl.cli.run import add_control_rate_argument
 from thesis_ctl.errors import EXIT_DIVERGED, EXIT_INTERNAL, ConfigError
 from thesis_ctl.sweep import FORMATS, METHODS
 
@@ -41,6 +42,7 @@ def cmd_sweep(args) -> int:
         "trajectory": args.trajectory,
         "method": args.method,
         "lock_joints": args.lock_joints,
+        "control_rate": args.control_rate,
     }
     grid = load_grid(args.config, overrides)
     summary = run_sweep(
@@ -108,6 +110,7 @@ def add_parsers(sub) -> None:
         help="reference (default: the arm's thesis signals, else sines)",
     )
     p.add_argument("--method", choices=METHODS, help="integrator (default rk4)")
+    add_control_rate_argument(p)
     p.add_argument(
         "--out", metavar="DIR", default="sweep-results", help="output folder (default %(default)s)"
     )
