@@ -237,3 +237,30 @@ def test_cli_run_and_sweep_take_a_control_rate(capsys, tmp_path):
                 "control_rate": -5.0,
             },
         )
+
+
+def test_chattering_is_the_rms_of_the_torque_increments_over_the_samples():
+    from thesis_ctl.sampled_study import chattering
+
+    Ts, dt = 1e-3, 2.5e-4
+    t = np.arange(0, 41) * dt
+    tau = np.zeros((41, 2))
+    steps = np.repeat(np.array([[0.0, 1.0], [2.0, 1.0], [2.0, -3.0], [5.0, -3.0]]), 4, axis=0)
+    tau[:16] = steps
+    tau[16:] = steps[-1]
+    # samples at rows 0, 4, ..., 40: increments (2, 0), (0, -4), (3, 0), then zeros (7 of them)
+    expect = max(np.sqrt((4 + 9) / 10) / Ts, np.sqrt(16 / 10) / Ts)
+    assert chattering(tau, t, Ts) == pytest.approx(expect, rel=1e-12)
+
+
+def test_sampled_study_writes_a_table_and_a_figure(tmp_path):
+    from thesis_ctl.sampled_study import sampled_study, write_report
+
+    rows = sampled_study(["computed_torque"], rates=[2000.0, 500.0], duration=0.05)
+    assert [r["rate"] for r in rows] == [None, 2000.0, 500.0]
+    e = [r["rms_e"] for r in rows]
+    assert e[0] < e[1] < e[2]  # the hold costs tracking accuracy, more at the lower rate
+    assert all(r["diverged_at"] is None and r["status"] == "ok" for r in rows)
+    md, png = write_report(rows, tmp_path)
+    text = md.read_text()
+    assert "| computed_torque | 2000 |" in text and png.stat().st_size > 1000
