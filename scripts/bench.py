@@ -13,7 +13,9 @@ For every case (arm × law) it measures, in one process and one run:
 * ratio framework ÷ floor, from the repeats taken back to back (median of per-repeat ratios).
 
 It also prints a reference floor, 4 × aba + 1 × rnea on the Panda (a zero-order-hold
-torque), and with ``--mujoco`` (extra ``bench``: ``pip install -e .[bench]``) the same
+torque), the same computed-torque loop in thesis_ctl's sampled-data mode at 1 kHz
+(``control_period = dt``: the law once per step, τ held over it) against that floor, and
+with ``--mujoco`` (extra ``bench``: ``pip install -e .[bench]``) the same
 computed-torque loop in MuJoCo on the same Panda: the example-robot-data URDF with visual,
 collision and ``<dynamics>`` elements stripped and the fingers fixed, ``mj_forward`` +
 ``mj_mulM`` for τ = M(q) a_des + h once per step, then ``mj_step`` with MuJoCo's RK4.
@@ -90,7 +92,7 @@ def build_case(arm: str, law: str, parameterization: str):
     return plant, controller, reference
 
 
-def run(plant, controller, reference, duration, dt=1e-3):
+def run(plant, controller, reference, duration, dt=1e-3, control_period=None, friction=True):
     return thesis_ctl.simulate(
         plant,
         controller,
@@ -99,7 +101,23 @@ def run(plant, controller, reference, duration, dt=1e-3):
         dt=dt,
         theta0="half" if controller.adaptive else "zero",
         raise_on_divergence=False,
+        control_period=control_period,
+        friction=friction,
     )
+
+
+def time_sampled_ct(plant, reference, duration, dt, repeats, friction=True):
+    """µs per step of computed torque sampled at 1/dt (τ held over the step, the law evaluated
+    once per step), the median over repeats, and each repeat's value. ``friction=False``: the
+    ideal rigid-body plant (as the MuJoCo model, whose ``<dynamics>`` are stripped)."""
+    law = make("computed_torque", plant.copy())
+    run(plant, law, reference, 0.05, dt, control_period=dt, friction=friction)  # warm-up
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        res = run(plant, law, reference, duration, dt, control_period=dt, friction=friction)
+        times.append((time.perf_counter() - t0) / (len(res.t) - 1) * 1e6)
+    return statistics.median(times), times
 
 
 # --------------------------------------------------------------------------- the floor
@@ -246,8 +264,12 @@ def mujoco_ct_loop(model, plant, reference, duration, dt, kp=100.0, kd=20.0):
     max_e = 0.0
     forward, mul_m, step = mujoco.mj_forward, mujoco.mj_mulM, mujoco.mj_step
     t0 = time.perf_counter()
+    # the reference on the step grid in one vectorised call (as simulate evaluates it, in
+    # chunks; a Reference's __call__ costs ~0.1 ms, more than the MuJoCo step itself)
+    grid = np.arange(n_steps) * dt
+    R, RD, RDD = reference.evaluate(grid) if hasattr(reference, "evaluate") else (None,) * 3
     for k in range(n_steps):
-        r, rd, rdd = reference(k * dt)
+        r, rd, rdd = (R[k], RD[k], RDD[k]) if R is not None else reference(k * dt)
         q, v = data.qpos, data.qvel
         forward(model, data)
         a_des = rdd - kd * (v - rd) - kp * (q - r)
@@ -385,6 +407,22 @@ def main(argv=None) -> int:
     if issue_floor is not None:
         print(f"\nreference floor, Panda, 4 × aba + 1 × rnea from Python: {issue_floor:.1f} µs")
         out["issue_floor_panda_4aba_1rnea_us"] = issue_floor
+        plant, reference, _ = ct_panda
+        out["sampled_ct_panda"] = {"control_period": dt}
+        for fr, label in ((True, "plant friction"), (False, "ideal plant")):
+            held, held_all = time_sampled_ct(plant, reference, duration, dt, repeats, fr)
+            floor_now = time_replay(abas + rneas)
+            print(
+                f"computed torque sampled at {1 / dt:g} Hz on the Panda, {label} (τ held over "
+                f"the step): {held:.1f} µs/step, {held / floor_now:.2f} × that floor (re-timed: "
+                f"{floor_now:.1f} µs)"
+            )
+            out["sampled_ct_panda"]["friction" if fr else "ideal"] = {
+                "us_per_step": held,
+                "us_all": held_all,
+                "floor_us": floor_now,
+                "ratio_over_floor": held / floor_now,
+            }
     if args.mujoco and "panda" in arms and "computed_torque" in laws:
         plant, reference, row = ct_panda
         model, why = mujoco_panda(plant, dt)
@@ -397,20 +435,28 @@ def main(argv=None) -> int:
             mujoco_ct_loop(model, plant, reference, 0.1, dt)  # warm-up
             times = []
             fw = []
+            held = []
             for _ in range(repeats):
                 us, max_e = mujoco_ct_loop(model, plant, reference, mj_duration, dt)
                 times.append(us)
                 t0 = time.perf_counter()
-                res = run(plant, make("computed_torque", plant.copy()), reference, mj_duration, dt)
+                # the ideal plant, as the MuJoCo model (its <dynamics> are stripped)
+                law = make("computed_torque", plant.copy())
+                res = run(plant, law, reference, mj_duration, dt, friction=False)
                 fw.append((time.perf_counter() - t0) / (len(res.t) - 1) * 1e6)
+                held.append(time_sampled_ct(plant, reference, mj_duration, dt, 1, False)[0])
             mj = statistics.median(times)
             ours = statistics.median(fw)
+            ours_held = statistics.median(held)
             print(
                 f"MuJoCo {__import__('mujoco').__version__} computed torque on the same Panda "
-                f"(τ held over the step, mj_step RK4): {mj:.1f} µs/step; thesis_ctl "
-                f"(τ re-evaluated at every stage) {ours:.1f} µs/step in the same run: "
+                f"(τ held over the step, mj_step RK4): {mj:.1f} µs/step; thesis_ctl on the "
+                f"ideal plant (τ re-evaluated at every stage) {ours:.1f} µs/step in the same run: "
                 f"ratio {ours / mj:.2f}\n  (model check: max relative |M|, |h| mismatch vs "
-                f"Pinocchio {mismatch:.1e}; final |e| in MuJoCo {max_e:.1e} rad)"
+                f"Pinocchio {mismatch:.1e}; final |e| in MuJoCo {max_e:.1e} rad)\n"
+                f"thesis_ctl sampled at {1 / dt:g} Hz on the ideal plant (τ held over the step "
+                f"and no <dynamics>, as the MuJoCo model): {ours_held:.1f} µs/step, ratio "
+                f"{ours_held / mj:.2f} to MuJoCo"
             )
             out["mujoco"] = {
                 "version": __import__("mujoco").__version__,
@@ -418,6 +464,8 @@ def main(argv=None) -> int:
                 "us_all": times,
                 "thesis_ctl_ct_us_same_run": ours,
                 "ratio_thesis_ctl_over_mujoco": ours / mj,
+                "thesis_ctl_sampled_ct_us_same_run": ours_held,
+                "ratio_sampled_over_mujoco": ours_held / mj,
                 "model_mismatch": mismatch,
                 "final_abs_error": max_e,
             }
