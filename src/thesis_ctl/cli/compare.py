@@ -167,6 +167,11 @@ def cmd_compare(args) -> int:
         print(
             f"{robot.name}, reference {ref_name}, {args.duration:g} s, "
             + (f"dt = {args.dt:g} s" if args.dt else "dt = each law's recommended step")
+            + (
+                f", laws sampled at {args.control_rate:g} Hz (τ held)"
+                if getattr(args, "control_rate", None)
+                else ""
+            )
             + f", θ̂(0) = {args.theta0}{extra}"
         )
         header = ["law", "status"] + [
