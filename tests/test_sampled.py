@@ -209,12 +209,17 @@ def test_cli_run_and_sweep_take_a_control_rate(capsys, tmp_path):
             "--duration",
             "0.01",
             "--control-rate",
-            "3000",
+            "500",
             "--json",
         ]
     )
     payload = json.loads(capsys.readouterr().out)
-    assert payload["dt"] == pytest.approx(1 / 6000, rel=1e-12)  # its step is 0.25 ms
+    from thesis_ctl.experiments import law_step
+
+    step = law_step(make("observer_tracking", load_robot("thesis_2dof_vertical")))
+    m = round(2e-3 / payload["dt"])  # the plant steps per period: an integer, the fewest
+    assert abs(m * payload["dt"] - 2e-3) < 1e-15 and m > 1
+    assert payload["dt"] <= step < 2e-3 / (m - 1)
 
     from thesis_ctl.sweep import load_grid
 
