@@ -18,19 +18,30 @@ Where a law multiplies by M̂ itself (computed torque), its gains are in 1/s² a
 no inertia.
 
 **Adaptation gain.** With S the sliding variable and Y the regressor, the adaptive laws' error
-system is M Ṡ = −K S + Y θ̃, θ̃̇ = −k_g Yᵀ S; for a slow θ̃ its rate is k_g·λ(Yᵀ K⁻¹ Y). We take
-the scalar k_g = 1 / (τ_a · max λ_max(Yᵀ K⁻¹ Y)) over the sampled configurations, Y evaluated
-with unit-scale reference velocity and acceleration: the fastest adaptation mode is 1/τ_a.
+system is M Ṡ = −K S + Y θ̃, θ̃̇ = −Γ Yᵀ S; for a slow θ̃ its rate is λ(Γ^½ Yᵀ K⁻¹ Y Γ^½).
+We take a diagonal Γ = diag(k_g,j), one entry per parameter (a "param" gain, shape (p,)):
+k_g,j = 1 / (τ_a · max G_jj) with G = Yᵀ K⁻¹ Y over the sampled configurations, Y evaluated
+with unit-scale reference velocity and acceleration: each parameter's own adaptation mode is
+1/τ_a. A scalar k_g = 1/(τ_a · max λ_max(G)) (the first design) leaves the parameters of weak
+regressor columns almost frozen: G_jj spans 5·10⁻² … 6·10³ on xarm7, and its adaptive PD laws
+reached 78 % tracking error after 1 s on the ideal plant (4.4 % with this Γ, whitcomb, dt 1 ms).
+Coupled columns make the fastest mode up to λ_max(diag(G)^-½ G diag(G)^-½)/τ_a (≤ p/τ_a; 6.6/τ_a
+on xarm7); :func:`~thesis_ctl.tuning.safe_dt` follows it.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from thesis_ctl.robot import Robot
 from thesis_ctl.tuning.bounds import arm_bounds, sample_configurations
+
+if TYPE_CHECKING:
+    from thesis_ctl.parameters import Parameterization
 
 __all__ = [
     "DEFAULT_TARGETS",
@@ -38,6 +49,7 @@ __all__ = [
     "adaptation_gain",
     "design_inertia",
     "pd_gains",
+    "retarget_adaptation_gain",
 ]
 
 
@@ -63,13 +75,21 @@ def design_inertia(robot: Robot) -> np.ndarray:
 def pd_gains(
     robot: Robot, targets: DesignTargets = DEFAULT_TARGETS
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(K_p, K_d) = (ω² D, 2ζω D) as vectors (n,): the diagonal gains of a PD-type law."""
+    """(K_p, K_d) = (ω² D + ω B, 2ζω D) as vectors (n,): the diagonal gains of a PD-type law.
+
+    B = diag(``robot.damping``), the URDF joint damping the plant applies (docs/plant.md). A
+    joint whose damping dominates (b_i ≫ 2ζω D_i: the xarm7 wrist, b = 2 N·m·s against
+    2ζωD = 0.017) is overdamped, with its slow pole near −K_p,i / b_i: the ω B term keeps it at
+    about −ω. Without it xarm7's pd_gravity reached 191 % worst-joint error after 1 s on the
+    default plant (30 % with it); the ideal plant (B = 0) is unchanged.
+    """
     d = design_inertia(robot)
     w, z = targets.bandwidth, targets.damping
-    return w * w * d, 2.0 * z * w * d
+    b = np.maximum(robot.damping, 0.0)
+    return w * w * d + w * b, 2.0 * z * w * d
 
 
-_KG_CACHE: dict[bytes, float] = {}
+_KG_CACHE: dict[bytes, np.ndarray] = {}
 
 
 def adaptation_gain(
@@ -77,10 +97,10 @@ def adaptation_gain(
     k: np.ndarray,
     targets: DesignTargets = DEFAULT_TARGETS,
     *,
-    parameterization: str = "auto",
+    parameterization: str | Parameterization = "auto",
     n_samples: int = 20,
-) -> float:
-    """Scalar k_g = 1 / (τ_a · max_q λ_max(Yᵀ K⁻¹ Y)) (module docstring).
+) -> np.ndarray:
+    """Per-parameter k_g,j = 1 / (τ_a · max_q G_jj), G = Yᵀ K⁻¹ Y (module docstring), shape (p,).
 
     Parameters
     ----------
@@ -91,28 +111,57 @@ def adaptation_gain(
     targets
         ``adaptation_time`` τ_a is used.
     parameterization
-        The law's parameterization spec (its regressor Y).
+        The law's parameterization (spec or object: its regressor Y).
     n_samples
         Sampled configurations (plus home and centre); each with two seeded unit-scale
         reference (ṙ, r̈) pairs.
+
+    A column that is zero at every sample (a parameter the samples do not excite) is floored
+    at 10⁻¹² max G_jj: a large but finite gain on a parameter that does not move.
     """
     from thesis_ctl.parameters import make_parameterization
 
     k = np.broadcast_to(np.asarray(k, dtype=float), (robot.n,))
-    key = robot.parameters().tobytes() + k.tobytes() + parameterization.encode()
+    if isinstance(parameterization, str):
+        param = None
+        tag = parameterization.encode()
+    else:
+        param = parameterization
+        tag = "\n".join(param.names).encode()
+    key = robot.parameters().tobytes() + k.tobytes() + tag
     if key not in _KG_CACHE:
-        param = make_parameterization(robot, parameterization)
+        if param is None:
+            param = make_parameterization(robot, str(parameterization))
         rng = np.random.default_rng(1)
-        worst = 0.0
+        worst = np.zeros(param.p)
         for q in sample_configurations(robot, n_samples, 0):
             for _ in range(2):
                 vr, ar = rng.uniform(-1.0, 1.0, (2, robot.n))
                 Y, _ = param.regress(q, vr, vr, ar)
-                G = Y.T @ (Y / k[:, None])
-                worst = max(worst, float(np.linalg.eigvalsh(G)[-1]))
-        _KG_CACHE[key] = worst
-    worst = _KG_CACHE[key]
-    return 1.0 / (targets.adaptation_time * worst) if worst > 0 else 1.0
+                worst = np.maximum(worst, np.einsum("ij,ij->j", Y, Y / k[:, None]))
+        top = float(worst.max()) if worst.size else 0.0
+        _KG_CACHE[key] = np.maximum(worst, 1e-12 * top) if top > 0 else worst
+    g = _KG_CACHE[key]
+    if g.size == 0 or float(g.max()) <= 0.0:
+        return np.ones_like(g)
+    return 1.0 / (targets.adaptation_time * g)
+
+
+def retarget_adaptation_gain(robot: Robot, gains: dict, param: Parameterization) -> None:
+    """If ``gains["kg"]`` is this arm's generic (``"auto"``) k_g and the law runs another
+    parameterization (another p), replace it by the one designed for ``param`` (in place).
+
+    Called by the adaptive laws once their parameterization is known; a k_g the user gave, or
+    a printed one, is left alone.
+    """
+    kg = gains.get("kg")
+    if not isinstance(kg, np.ndarray) or kg.ndim != 1 or kg.shape[0] == param.p:
+        return
+    if robot.thesis_arm:
+        return
+    kd = pd_gains(robot)[1]
+    if np.array_equal(kg, adaptation_gain(robot, kd)):
+        gains["kg"] = adaptation_gain(robot, kd, parameterization=param)
 
 
 # ------------------------------------------------------------------------------ per law
@@ -122,9 +171,11 @@ def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGET
     The thesis symbols follow from ω, ζ, τ_a and the design inertia D (module docstring):
 
     * PD-type position/velocity gains (pd_gravity K_p/K_d, whitcomb/berghuis/accel/compensator
-      K1/K2, the compensators' and bounded's σ): K1 = ω²D, K2 = 2ζωD, σ = K2;
+      K1/K2, the compensators' and bounded's σ): K1 = ω²D + ωB (B the URDF joint damping,
+      :func:`pd_gains`), K2 = 2ζωD, σ = K2;
     * computed torque and [8]'s K1/K2 inside M̂[·]: K_p = ω², K_d = 2ζω (1/s², 1/s);
-    * adaptation k_g / Γ⁻¹: :func:`adaptation_gain` with the law's K on S;
+    * adaptation k_g / Γ⁻¹: :func:`adaptation_gain` with the law's K on S, one entry per
+      parameter of the ``auto`` parameterization (another one: :func:`retarget_adaptation_gain`);
     * the dimensionless cross-term weights stay as before (ε₀ = 0.1, λ₀ = λ₀₁ = 0.5;
       compensator 1's virtual-reference λ₀ = ω/4, 5 1/s at ω = 20);
     * accel's K3 = 0.01 D (a light acceleration feedback, as the thesis's first setting);
