@@ -164,3 +164,38 @@ def test_generic_reference_within_velocity_and_position_limits():
     q = reference_for(robot, "quintic:T=0.1")  # T is lengthened to respect the caps
     rdq = np.array([q(tt)[1] for tt in np.linspace(0.0, 5.0, 5001)])
     assert np.all(np.abs(rdq).max(axis=0) <= 0.5 * robot.velocity_limit * (1 + 1e-9))
+
+
+def test_adaptation_gain_per_parameter_and_retargeted(ur5):
+    from thesis_ctl.parameters import make_parameterization
+    from thesis_ctl.tuning.design import DEFAULT_TARGETS, adaptation_gain, pd_gains
+
+    kd = pd_gains(ur5)[1]
+    kg = adaptation_gain(ur5, kd)
+    param = make_parameterization(ur5, "auto")
+    assert kg.shape == (param.p,) and np.all(kg > 0)
+    # each parameter's own rate k_g,j · max G_jj is 1/τ_a over the design samples
+    rng = np.random.default_rng(1)
+    worst = np.zeros(param.p)
+    for q in sample_configurations(ur5, 20, 0):
+        for _ in range(2):
+            vr, ar = rng.uniform(-1.0, 1.0, (2, ur5.n))
+            Y, _ = param.regress(q, vr, vr, ar)
+            worst = np.maximum(worst, np.einsum("ij,ij->j", Y, Y / kd[:, None]))
+    np.testing.assert_allclose(kg * worst, 1.0 / DEFAULT_TARGETS.adaptation_time, rtol=1e-9)
+    # the default k_g follows another parameterization; a user's k_g is still checked
+    law = make("whitcomb", ur5, parameterization="base+friction")
+    assert law.gains["kg"].shape == (law.p,) and law.p > param.p
+    with pytest.raises(Exception, match="kg"):
+        make("whitcomb", ur5, parameterization="base+friction", kg=2.0 * kg)
+
+
+def test_pd_gains_add_omega_b_for_joint_damping():
+    from thesis_ctl.tuning.design import DEFAULT_TARGETS, design_inertia, pd_gains
+
+    arm = load_robot("xarm7")
+    kp, kd = pd_gains(arm)
+    w, z = DEFAULT_TARGETS.bandwidth, DEFAULT_TARGETS.damping
+    d = design_inertia(arm)
+    np.testing.assert_allclose(kp, w * w * d + w * arm.damping)
+    np.testing.assert_allclose(kd, 2 * z * w * d)

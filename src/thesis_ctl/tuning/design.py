@@ -32,7 +32,6 @@ on xarm7); :func:`~thesis_ctl.tuning.safe_dt` follows it.
 from __future__ import annotations
 
 from dataclasses import dataclass
-
 from typing import TYPE_CHECKING
 
 import numpy as np
