@@ -88,7 +88,7 @@ def pd_gains(
     return w * w * d + w * b, 2.0 * z * w * d
 
 
-_KG_CACHE: dict[bytes, np.ndarray] = {}
+_KG_CACHE: dict[bytes, tuple[np.ndarray, float]] = {}
 
 
 def adaptation_gain(
@@ -98,6 +98,7 @@ def adaptation_gain(
     *,
     parameterization: str | Parameterization = "auto",
     n_samples: int = 20,
+    per_parameter: bool = True,
 ) -> np.ndarray:
     """Per-parameter k_g,j = 1 / (τ_a · max_q G_jj), G = Yᵀ K⁻¹ Y (module docstring), shape (p,).
 
@@ -114,6 +115,9 @@ def adaptation_gain(
     n_samples
         Sampled configurations (plus home and centre); each with two seeded unit-scale
         reference (ṙ, r̈) pairs.
+    per_parameter
+        False: the first, scalar design 1/(τ_a · max_q λ_max(G)) for every parameter (kept for
+        compensator1, which diverges on z1 and xarm7 with the per-parameter gain: 0.044 s).
 
     A column that is zero at every sample (a parameter the samples do not excite) is floored
     at 10⁻¹² max G_jj: a large but finite gain on a parameter that does not move.
@@ -133,16 +137,21 @@ def adaptation_gain(
             param = make_parameterization(robot, str(parameterization))
         rng = np.random.default_rng(1)
         worst = np.zeros(param.p)
+        lmax = 0.0
         for q in sample_configurations(robot, n_samples, 0):
             for _ in range(2):
                 vr, ar = rng.uniform(-1.0, 1.0, (2, robot.n))
                 Y, _ = param.regress(q, vr, vr, ar)
-                worst = np.maximum(worst, np.einsum("ij,ij->j", Y, Y / k[:, None]))
+                G = Y.T @ (Y / k[:, None])
+                worst = np.maximum(worst, np.diag(G))
+                lmax = max(lmax, float(np.linalg.eigvalsh(G)[-1]))
         top = float(worst.max()) if worst.size else 0.0
-        _KG_CACHE[key] = np.maximum(worst, 1e-12 * top) if top > 0 else worst
-    g = _KG_CACHE[key]
+        _KG_CACHE[key] = (np.maximum(worst, 1e-12 * top) if top > 0 else worst, lmax)
+    g, lmax = _KG_CACHE[key]
     if g.size == 0 or float(g.max()) <= 0.0:
         return np.ones_like(g)
+    if not per_parameter:
+        return np.full_like(g, 1.0 / (targets.adaptation_time * lmax))
     return 1.0 / (targets.adaptation_time * g)
 
 
@@ -159,8 +168,10 @@ def retarget_adaptation_gain(robot: Robot, gains: dict, param: Parameterization)
     if robot.thesis_arm:
         return
     kd = pd_gains(robot)[1]
-    if np.array_equal(kg, adaptation_gain(robot, kd)):
-        gains["kg"] = adaptation_gain(robot, kd, parameterization=param)
+    for per in (True, False):
+        if np.array_equal(kg, adaptation_gain(robot, kd, per_parameter=per)):
+            gains["kg"] = adaptation_gain(robot, kd, parameterization=param, per_parameter=per)
+            return
 
 
 # ------------------------------------------------------------------------------ per law
@@ -201,7 +212,8 @@ def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGET
     if law_id in ("accel", "accel_printed"):
         return {"K1": kp, "K2": kd, "K3": 0.01 * d, "eps0": 0.1, "kg": kg}
     if law_id == "compensator1":
-        return {"lambda0": lam, "lambda01": 0.5, "K2": kd, "sigma": kd, "kg": kg}
+        kg1 = adaptation_gain(robot, kd, targets, per_parameter=False)
+        return {"lambda0": lam, "lambda01": 0.5, "K2": kd, "sigma": kd, "kg": kg1}
     if law_id in ("compensator2", "compensator3"):
         out = {"lambda0": 0.5, "K1": kp, "K2": kd, "sigma": kd, "kg": kg}
         if law_id == "compensator2":
