@@ -182,6 +182,7 @@ def test_adaptation_gain_per_parameter_and_retargeted(ur5):
             vr, ar = rng.uniform(-1.0, 1.0, (2, ur5.n))
             Y, _ = param.regress(q, vr, vr, ar)
             worst = np.maximum(worst, np.einsum("ij,ij->j", Y, Y / kd[:, None]))
+    worst = np.maximum(worst, 1e-3 * worst.max())  # the floor of the design
     np.testing.assert_allclose(kg * worst, 1.0 / DEFAULT_TARGETS.adaptation_time, rtol=1e-9)
     # the default k_g follows another parameterization; a user's k_g is still checked
     law = make("whitcomb", ur5, parameterization="base+friction")

@@ -26,7 +26,8 @@ with unit-scale reference velocity and acceleration: each parameter's own adapta
 regressor columns almost frozen: G_jj spans 5·10⁻² … 6·10³ on xarm7, and its adaptive PD laws
 reached 78 % tracking error after 1 s on the ideal plant (4.4 % with this Γ, whitcomb, dt 1 ms).
 Coupled columns make the fastest mode up to λ_max(diag(G)^-½ G diag(G)^-½)/τ_a (≤ p/τ_a; 6.6/τ_a
-on xarm7); :func:`~thesis_ctl.tuning.safe_dt` follows it.
+on xarm7); :func:`~thesis_ctl.tuning.safe_dt` follows it. G_jj is floored at 10⁻³ max G_jj.
+compensator1 keeps the scalar design (with this Γ it diverges on z1 and xarm7).
 """
 
 from __future__ import annotations
@@ -89,6 +90,7 @@ def pd_gains(
 
 
 _KG_CACHE: dict[bytes, tuple[np.ndarray, float]] = {}
+_G_FLOOR = 1e-3  # G_jj floored at this fraction of max G_jj: k_g spans at most 10³
 
 
 def adaptation_gain(
@@ -119,8 +121,9 @@ def adaptation_gain(
         False: the first, scalar design 1/(τ_a · max_q λ_max(G)) for every parameter (kept for
         compensator1, which diverges on z1 and xarm7 with the per-parameter gain: 0.044 s).
 
-    A column that is zero at every sample (a parameter the samples do not excite) is floored
-    at 10⁻¹² max G_jj: a large but finite gain on a parameter that does not move.
+    G_jj is floored at 10⁻³ max G_jj (``_G_FLOOR``): k_g spans at most 10³. Unfloored, weakly
+    excited columns got k_g up to 10⁸ on ur5 and whitcomb diverged there at 0.7 s of a 5 s run
+    (tests/test_baselines.py).
     """
     from thesis_ctl.parameters import make_parameterization
 
@@ -146,7 +149,7 @@ def adaptation_gain(
                 worst = np.maximum(worst, np.diag(G))
                 lmax = max(lmax, float(np.linalg.eigvalsh(G)[-1]))
         top = float(worst.max()) if worst.size else 0.0
-        _KG_CACHE[key] = (np.maximum(worst, 1e-12 * top) if top > 0 else worst, lmax)
+        _KG_CACHE[key] = (np.maximum(worst, _G_FLOOR * top) if top > 0 else worst, lmax)
     g, lmax = _KG_CACHE[key]
     if g.size == 0 or float(g.max()) <= 0.0:
         return np.ones_like(g)
