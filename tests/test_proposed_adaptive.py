@@ -123,10 +123,11 @@ def test_exact_parameters_track_exactly(law_id, arm, signals):
     law = make(law_id, plant)
     res = simulate(plant, law, thesis_reference(signals), duration=1.0, theta0="true")
     assert np.abs(res.e).max() < 1e-8
-    # RK4 truncation at 1 ms: 5.8e-7 rad/s with compensator3's generic (ω = 20 rad/s) gains on
-    # thesis_3dof, and θ̂ moves by 7e-5 under its generic k_g (thesis_ctl.tuning)
-    assert np.abs(res.ed).max() < 1e-6
-    np.testing.assert_allclose(res.z[-1], law.theta_star(plant), atol=1e-4)
+    # RK4 truncation at 1 ms: 1.9e-6 rad/s with compensator3's generic (ω = 20 rad/s) gains and
+    # per-parameter k_g on thesis_3dof (5.8e-7 with the former scalar k_g; thesis_ctl.tuning)
+    # and θ̂ moves by up to 2.7e-3 (2.8e-4 relative) under the per-parameter generic k_g
+    assert np.abs(res.ed).max() < 4e-6
+    np.testing.assert_allclose(res.z[-1], law.theta_star(plant), rtol=1e-3, atol=1e-4)
 
 
 @pytest.mark.parametrize(
