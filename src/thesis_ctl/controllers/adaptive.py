@@ -44,7 +44,7 @@ class AdaptiveController(Controller):
         )
         self.p = self.param.p
         self.parameter_names = list(self.param.names)
-        from thesis_ctl.tuning.design import retarget_adaptation_gain
+        from thesis_ctl.tuning.adaptation import retarget_adaptation_gain
 
         retarget_adaptation_gain(self.robot, gains, self.param)  # generic k_g for this param
 
