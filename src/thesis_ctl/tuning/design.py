@@ -18,101 +18,42 @@ Where a law multiplies by M̂ itself (computed torque), its gains are in 1/s² a
 no inertia.
 
 **Adaptation gain.** With S the sliding variable and Y the regressor, the adaptive laws' error
-system is M Ṡ = −K S + Y θ̃, θ̃̇ = −k_g Yᵀ S; for a slow θ̃ its rate is k_g·λ(Yᵀ K⁻¹ Y). We take
-the scalar k_g = 1 / (τ_a · max λ_max(Yᵀ K⁻¹ Y)) over the sampled configurations, Y evaluated
-with unit-scale reference velocity and acceleration: the fastest adaptation mode is 1/τ_a.
+system is M Ṡ = −K S + Y θ̃, θ̃̇ = −Γ Yᵀ S; for a slow θ̃ its rate is λ(Γ^½ Yᵀ K⁻¹ Y Γ^½).
+We take a diagonal Γ = diag(k_g,j), one entry per parameter (a "param" gain, shape (p,)):
+k_g,j = 1 / (τ_a · max G_jj) with G = Yᵀ K⁻¹ Y over the sampled configurations, Y evaluated
+with unit-scale reference velocity and acceleration: each parameter's own adaptation mode is
+1/τ_a. A scalar k_g = 1/(τ_a · max λ_max(G)) (the first design) leaves the parameters of weak
+regressor columns almost frozen: G_jj spans 5·10⁻² … 6·10³ on xarm7, and its adaptive PD laws
+reached 78 % tracking error after 1 s on the ideal plant (4.4 % with this Γ, whitcomb, dt 1 ms).
+Coupled columns make the fastest mode up to λ_max(diag(G)^-½ G diag(G)^-½)/τ_a (≤ p/τ_a; 6.6/τ_a
+on xarm7); :func:`~thesis_ctl.tuning.safe_dt` follows it. G_jj is floored at 10⁻³ max G_jj.
+compensator1 keeps the scalar design (with this Γ it diverges on z1 and xarm7).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from thesis_ctl.robot import Robot
-from thesis_ctl.tuning.bounds import arm_bounds, sample_configurations
+from thesis_ctl.tuning.adaptation import (
+    DEFAULT_TARGETS,
+    DesignTargets,
+    adaptation_gain,
+    design_inertia,
+    pd_gains,
+    retarget_adaptation_gain,
+)
+from thesis_ctl.tuning.bounds import arm_bounds
 
 __all__ = [
     "DEFAULT_TARGETS",
     "DesignTargets",
     "adaptation_gain",
     "design_inertia",
+    "law_gains",
     "pd_gains",
+    "retarget_adaptation_gain",
 ]
-
-
-@dataclass(frozen=True)
-class DesignTargets:
-    """Named design targets (see the module docstring)."""
-
-    bandwidth: float = 20.0
-    damping: float = 1.0
-    observer_ratio: float = 5.0
-    adaptation_time: float = 0.005
-
-
-DEFAULT_TARGETS = DesignTargets()
-
-
-def design_inertia(robot: Robot) -> np.ndarray:
-    """D = diag M(q_home), floored at 10⁻³ of its largest entry (n,)."""
-    d = np.diag(arm_bounds(robot).m_home).copy()
-    return np.maximum(d, 1e-3 * max(float(d.max()), 1e-9))
-
-
-def pd_gains(
-    robot: Robot, targets: DesignTargets = DEFAULT_TARGETS
-) -> tuple[np.ndarray, np.ndarray]:
-    """(K_p, K_d) = (ω² D, 2ζω D) as vectors (n,): the diagonal gains of a PD-type law."""
-    d = design_inertia(robot)
-    w, z = targets.bandwidth, targets.damping
-    return w * w * d, 2.0 * z * w * d
-
-
-_KG_CACHE: dict[bytes, float] = {}
-
-
-def adaptation_gain(
-    robot: Robot,
-    k: np.ndarray,
-    targets: DesignTargets = DEFAULT_TARGETS,
-    *,
-    parameterization: str = "auto",
-    n_samples: int = 20,
-) -> float:
-    """Scalar k_g = 1 / (τ_a · max_q λ_max(Yᵀ K⁻¹ Y)) (module docstring).
-
-    Parameters
-    ----------
-    robot
-        The controller's model.
-    k
-        The diagonal gain on S (n,), e.g. K_2 of Whitcomb's law.
-    targets
-        ``adaptation_time`` τ_a is used.
-    parameterization
-        The law's parameterization spec (its regressor Y).
-    n_samples
-        Sampled configurations (plus home and centre); each with two seeded unit-scale
-        reference (ṙ, r̈) pairs.
-    """
-    from thesis_ctl.parameters import make_parameterization
-
-    k = np.broadcast_to(np.asarray(k, dtype=float), (robot.n,))
-    key = robot.parameters().tobytes() + k.tobytes() + parameterization.encode()
-    if key not in _KG_CACHE:
-        param = make_parameterization(robot, parameterization)
-        rng = np.random.default_rng(1)
-        worst = 0.0
-        for q in sample_configurations(robot, n_samples, 0):
-            for _ in range(2):
-                vr, ar = rng.uniform(-1.0, 1.0, (2, robot.n))
-                Y, _ = param.regress(q, vr, vr, ar)
-                G = Y.T @ (Y / k[:, None])
-                worst = max(worst, float(np.linalg.eigvalsh(G)[-1]))
-        _KG_CACHE[key] = worst
-    worst = _KG_CACHE[key]
-    return 1.0 / (targets.adaptation_time * worst) if worst > 0 else 1.0
 
 
 # ------------------------------------------------------------------------------ per law
@@ -122,9 +63,11 @@ def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGET
     The thesis symbols follow from ω, ζ, τ_a and the design inertia D (module docstring):
 
     * PD-type position/velocity gains (pd_gravity K_p/K_d, whitcomb/berghuis/accel/compensator
-      K1/K2, the compensators' and bounded's σ): K1 = ω²D, K2 = 2ζωD, σ = K2;
+      K1/K2, the compensators' and bounded's σ): K1 = ω²D + ωB (B the URDF joint damping,
+      :func:`pd_gains`), K2 = 2ζωD, σ = K2;
     * computed torque and [8]'s K1/K2 inside M̂[·]: K_p = ω², K_d = 2ζω (1/s², 1/s);
-    * adaptation k_g / Γ⁻¹: :func:`adaptation_gain` with the law's K on S;
+    * adaptation k_g / Γ⁻¹: :func:`adaptation_gain` with the law's K on S, one entry per
+      parameter of the ``auto`` parameterization (another one: :func:`retarget_adaptation_gain`);
     * the dimensionless cross-term weights stay as before (ε₀ = 0.1, λ₀ = λ₀₁ = 0.5;
       compensator 1's virtual-reference λ₀ = ω/4, 5 1/s at ω = 20);
     * accel's K3 = 0.01 D (a light acceleration feedback, as the thesis's first setting);
@@ -151,7 +94,8 @@ def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGET
     if law_id in ("accel", "accel_printed"):
         return {"K1": kp, "K2": kd, "K3": 0.01 * d, "eps0": 0.1, "kg": kg}
     if law_id == "compensator1":
-        return {"lambda0": lam, "lambda01": 0.5, "K2": kd, "sigma": kd, "kg": kg}
+        kg1 = adaptation_gain(robot, kd, targets, per_parameter=False)
+        return {"lambda0": lam, "lambda01": 0.5, "K2": kd, "sigma": kd, "kg": kg1}
     if law_id in ("compensator2", "compensator3"):
         out = {"lambda0": 0.5, "K1": kp, "K2": kd, "sigma": kd, "kg": kg}
         if law_id == "compensator2":

@@ -1,0 +1,81 @@
+"""A CI slice of ``scripts/arm_matrix.py`` (issue 11): a few arms × every law, short runs.
+
+Each case is one matrix cell, computed by the script's own worker (its step, :func:`safe_dt`,
+the default gains, plant and ``sines`` reference, θ̂(0) = 0) and judged by its own
+:func:`verdict`: no divergence and worst-joint tracking error ≤ 10 % (pd_gravity ≤ 30 %,
+accel_printed exempt). At DURATION the transient weighs more than in the 1 s matrix of
+docs/arms.md, so this slice has its own known failures: they are listed in KNOWN_FAILURES,
+xfail with strict=True — a fix makes them XPASS and fails the test, so the list is kept true.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+from thesis_ctl.controllers import REGISTRY
+
+ARMS = ("ur5", "z1")
+DURATION = 0.2
+
+#: (law, arm) → why it misses the target today (measured with this file's DURATION).
+KNOWN_FAILURES: dict[tuple[str, str], str] = {
+    ("canudas_adaptive", "ur5"): "slow adaptation from θ̂(0) = 0: 32 % after 0.2 s",
+    ("compensator1", "ur5"): "scalar k_g (the per-parameter one diverges on z1): 18 % after 0.2 s",
+    ("bounded", "ur5"): "slow bound adaptation: 33 % after 0.2 s (25 % after 1 s)",
+    ("bounded_printed", "ur5"): "33 % after 0.2 s (30 % after 1 s)",
+    ("observer_uncertainty", "ur5"): "32 % after 0.2 s (15 % after 1 s)",
+    ("observer_tracking", "ur5"): "32 % after 0.2 s (15 % after 1 s)",
+    ("computed_torque", "z1"): "no friction model (URDF friction): 46 % after 0.2 s",
+    ("canudas_nonlinear", "z1"): "no friction model (URDF friction): 46 % after 0.2 s",
+    ("whitcomb", "z1"): "URDF friction, transient: 12 % after 0.2 s (8.8 % after 1 s)",
+    ("accel", "z1"): "URDF friction, transient: 12 % after 0.2 s (8.8 % after 1 s)",
+    ("berghuis", "z1"): "URDF friction, transient: 11 % after 0.2 s (8.0 % after 1 s)",
+    ("compensator3", "z1"): "URDF friction, transient: 11 % after 0.2 s (8.0 % after 1 s)",
+    ("compensator1", "z1"): "URDF friction, scalar k_g: 36 % after 0.2 s",
+    ("compensator2", "z1"): "URDF friction: 18 % after 0.2 s (12 % after 1 s)",
+    ("canudas_adaptive", "z1"): "17 % after 0.2 s",
+    ("bounded", "z1"): "46 % after 0.2 s",
+    ("bounded_printed", "z1"): "37 % after 0.2 s",
+    ("observer_uncertainty", "z1"): "A4's σ12 ≥ 1/λmin(M) fails: 17 % after 0.2 s",
+    ("observer_tracking", "z1"): "A4's σ12 ≥ 1/λmin(M) fails: 17 % after 0.2 s",
+    ("observer_extended", "z1"): "diverges at 0.165 s on the friction plant at dt 1 ms (|q̇_6|)",
+    ("observer_signsign", "z1"): "diverges at 0.165 s on the friction plant at dt 1 ms (|q̇_6|)",
+}
+
+
+@functools.cache
+def _script():
+    path = Path(__file__).resolve().parents[1] / "scripts" / "arm_matrix.py"
+    spec = importlib.util.spec_from_file_location("arm_matrix", path)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _cases():
+    for arm in ARMS:
+        for law in REGISTRY:
+            reason = KNOWN_FAILURES.get((law, arm))
+            marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
+            yield pytest.param(law, arm, id=f"{arm}-{law}", marks=marks)
+
+
+def test_known_failures_are_cells_of_the_slice():
+    assert {a for _, a in KNOWN_FAILURES} <= set(ARMS)
+    assert {law for law, _ in KNOWN_FAILURES} <= set(REGISTRY)
+
+
+@pytest.mark.parametrize(("law", "arm"), list(_cases()))
+def test_cell_meets_target(law, arm):
+    mod = _script()
+    dt, (out,) = mod._cell((arm, law, ("zero",), DURATION, None))
+    worst = max(out.metrics["tracking_error_pct"]) if out.status == "ok" else None
+    detail = f"{arm}/{law}: {out.status}, worst {worst}, dt {dt:.2g}, {out.divergence or ''}"
+    if law not in mod.EXEMPT:
+        assert out.status == "ok", detail
+    assert mod.verdict(law, out.status, worst), detail
