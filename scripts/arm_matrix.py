@@ -79,7 +79,8 @@ def step_for(arm: str, law: str) -> float:
 
 def _cell(job):
     """Worker: the step of (arm, law), then one run per θ̂(0)."""
-    arm, law, theta0s, duration, dt = job
+    arm, law, theta0s, duration, dt, *rest = job
+    options = rest[0] if rest else {}
     dt = dt or step_for(arm, law)
     outs = [
         run_one(
@@ -92,6 +93,7 @@ def _cell(job):
                 dt=dt,
                 theta0=th,
                 record_every=max(1, round(1e-3 / dt)),
+                options=dict(options),
             )
         )
         for th in theta0s
@@ -117,13 +119,23 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=3.0)
     ap.add_argument("--dt", type=float, default=None, help="force one step (default: safe_dt)")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument(
+        "--torque-limits",
+        action="store_true",
+        help="saturate τ at the URDF effort limits; cells then add the largest saturated fraction",
+    )
     ap.add_argument("--write", type=Path, default=None, help="markdown file to put the table in")
     args = ap.parse_args(argv)
 
     arms = args.arms or fixed_base_arms()
     laws = args.laws or list(REGISTRY)
     t0 = time.perf_counter()
-    jobs = [(arm, law, tuple(args.theta0), args.duration, args.dt) for arm in arms for law in laws]
+    options = {"torque_limits": True} if args.torque_limits else {}
+    jobs = [
+        (arm, law, tuple(args.theta0), args.duration, args.dt, options)
+        for arm in arms
+        for law in laws
+    ]
     outcomes = []
     steps: dict[tuple[str, str], float] = {}
     with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
@@ -142,6 +154,9 @@ def main(argv: list[str] | None = None) -> int:
         if o.status == "ok":
             worst = max(o.metrics["tracking_error_pct"])
             txt = f"{worst:.3g}"
+            sat = o.metrics.get("saturated_fraction")
+            if args.torque_limits and sat:
+                txt += f" (sat {max(sat):.0%})"
         elif o.status == "diverged":
             txt = f"DIV@{(o.divergence or {}).get('t', float('nan')):.2g}"
         else:
@@ -165,6 +180,11 @@ def main(argv: list[str] | None = None) -> int:
         f"θ̂(0) ∈ {{{', '.join(args.theta0)}}}, {args.duration:g} s; {wall:.0f} s wall time with "
         f"{args.workers} workers). Cells: worst-joint tracking error in % per θ̂(0) "
         f"({' / '.join(args.theta0)}), then the step used; bold: misses the target."
+        + (
+            " With effort limits: (sat X%) = the largest fraction of time a joint saturated."
+            if args.torque_limits
+            else ""
+        )
     )
     table = "\n".join([f"`{cmd.strip()}`", "", summary, "", *lines])
     print(table)
