@@ -621,29 +621,26 @@ def attach(
             )
         sat = TorqueSaturation(sim.calc, np.asarray(plant.effort_limit, dtype=float))
         sim.calc = sat
+    # the damping's integration: plain RK4 stages for light viscous damping without Coulomb
+    # friction (far inside RK4's stability region, 4th order like the rigid part), else the
+    # ETDRK4 / stick-slip step
+    rho = None
     if fr is not None and not np.any(fr.coulomb) and method != "euler":
         rho = damping_stiffness(plant, fr.b, dt)
-        if rho <= EXPLICIT_DAMPING_LIMIT:
-            # viscous damping only, and far inside RK4's stability region: −B q̇ enters the
-            # plain RK4 stages (4th order like the rigid part), no modal step needed
-            b = fr.b
-            aba = pin.aba
+        if rho > EXPLICIT_DAMPING_LIMIT:
+            rho = None
+    dissipation: JointFriction | _Viscous | None = fr
+    if fr is not None and rho is not None:
+        b = fr.b
+        aba = pin.aba
 
-            def damped_acceleration(q, v, u):
-                return aba(sim.model, sim.data, q, v, u - b * v)
+        def damped_acceleration(q, v, u):
+            return aba(sim.model, sim.data, q, v, u - b * v)
 
-            sim.plant_acceleration = damped_acceleration
-            check = EnergyCheck(sim, rk4_step, 4, _Viscous(b))
-            check.rel_round = rel_round
-            sim.monitor.energy_check = check
-            sim.saturation = sat
-            return {
-                **fr.describe(),
-                "friction": True,
-                "damping_scheme": f"explicit RK4 (dt·λmax(M⁻¹B) = {rho:.3g})",
-                "torque_limits": None if sat is None else sat.summary()["limit"],
-            }
-    if fr is not None:
+        sim.plant_acceleration = damped_acceleration
+        step, order, dissipation = rk4_step, 4, _Viscous(b)
+        scheme = f"explicit RK4 (dt·λmax(M⁻¹B) = {rho:.3g})"
+    elif fr is not None:
         fr_aba = fr.aba
 
         def plant_acceleration(q, v, u):
@@ -652,15 +649,16 @@ def attach(
         sim.plant_acceleration = plant_acceleration
         sim.friction = fr
         step, order = friction_step(fr, method == "euler"), (1 if method == "euler" else 4)
+        scheme = "ETDRK4 (exact in the damping)"
     else:
         step, order = (euler_step, 1) if method == "euler" else (rk4_step, 4)
-    check = EnergyCheck(sim, step, order, fr)
+    check = EnergyCheck(sim, step, order, dissipation)
     check.rel_round = rel_round
     sim.monitor.energy_check = check
     sim.saturation = sat
     return {
         "friction": fr is not None,
         **(fr.describe() if fr is not None else {}),
-        **({"damping_scheme": "ETDRK4 (exact in the damping)"} if fr is not None else {}),
+        **({"damping_scheme": scheme} if fr is not None else {}),
         "torque_limits": None if sat is None else sat.summary()["limit"],
     }
