@@ -29,21 +29,12 @@ KNOWN_FAILURES: dict[tuple[str, str], str] = {
     ("bounded_printed", "ur5"): "33 % after 0.2 s (30 % after 1 s)",
     ("observer_uncertainty", "ur5"): "32 % after 0.2 s (15 % after 1 s)",
     ("observer_tracking", "ur5"): "32 % after 0.2 s (15 % after 1 s)",
-    ("computed_torque", "z1"): "no friction model (URDF friction): 46 % after 0.2 s",
-    ("canudas_nonlinear", "z1"): "no friction model (URDF friction): 46 % after 0.2 s",
-    ("whitcomb", "z1"): "URDF friction, transient: 12 % after 0.2 s (8.8 % after 1 s)",
-    ("accel", "z1"): "URDF friction, transient: 12 % after 0.2 s (8.8 % after 1 s)",
-    ("berghuis", "z1"): "URDF friction, transient: 11 % after 0.2 s (8.0 % after 1 s)",
-    ("compensator3", "z1"): "URDF friction, transient: 11 % after 0.2 s (8.0 % after 1 s)",
     ("compensator1", "z1"): "URDF friction, scalar k_g: 36 % after 0.2 s",
-    ("compensator2", "z1"): "URDF friction: 18 % after 0.2 s (12 % after 1 s)",
     ("canudas_adaptive", "z1"): "17 % after 0.2 s",
     ("bounded", "z1"): "46 % after 0.2 s",
     ("bounded_printed", "z1"): "37 % after 0.2 s",
     ("observer_uncertainty", "z1"): "A4's σ12 ≥ 1/λmin(M) fails: 17 % after 0.2 s",
     ("observer_tracking", "z1"): "A4's σ12 ≥ 1/λmin(M) fails: 17 % after 0.2 s",
-    ("observer_extended", "z1"): "diverges at 0.165 s on the friction plant at dt 1 ms (|q̇_6|)",
-    ("observer_signsign", "z1"): "diverges at 0.165 s on the friction plant at dt 1 ms (|q̇_6|)",
 }
 
 

@@ -322,11 +322,11 @@ def test_following_the_lock_hint_works_when_a_fixed_joint_shares_a_link_name(tmp
     from thesis_ctl.experiments import reference_for
     from thesis_ctl.metrics import thesis_metrics
 
-    # the ideal plant: the corpus arm's <dynamics damping friction> is applied by default and
-    # is not in computed torque's model (thesis_ctl.plant)
+    # the ideal plant and a law without the friction feedforward: the corpus arm's <dynamics
+    # damping friction> is ignored on both sides (thesis_ctl.plant, Controller)
     res = simulate(
         r,
-        make("computed_torque", r.copy()),
+        make("computed_torque", r.copy(), friction_compensation="off"),
         reference_for(r),
         duration=0.2,
         dt=1e-3,

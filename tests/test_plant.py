@@ -291,7 +291,7 @@ def test_thesis_arm_is_bit_identical_with_friction_on_and_off():
 
 def test_friction_false_is_the_ideal_plant():
     robot = load_robot("z1")
-    law = make("computed_torque", robot.copy())
+    law = make("computed_torque", robot.copy(), friction_compensation="off")
     kw = dict(duration=0.2, dt=1e-3)
     ref = quintic(robot.q_home, robot.q_home + 0.3, 0.2)
     ideal = simulate(robot, law, ref, friction=False, **kw)
@@ -299,6 +299,14 @@ def test_friction_false_is_the_ideal_plant():
     assert np.abs(ideal.e).max() < 1e-9  # the model is the plant
     assert np.abs(real.e).max() > 1e-4  # friction is unmodelled by the law
     assert real.meta["plant"]["damping"] == robot.damping.tolist()
+    assert real.meta["friction_feedforward"] is None
+    # the default law adds the model's friction at ṙ: most of the friction's error goes
+    ff = simulate(robot, make("computed_torque", robot.copy()), ref, **kw)
+    assert ff.meta["friction_feedforward"] == {
+        "damping": robot.damping.tolist(),
+        "coulomb": robot.friction.tolist(),
+    }
+    assert np.abs(ff.e).max() < 0.1 * np.abs(real.e).max()
 
 
 def test_bad_friction_configurations_are_refused():
@@ -395,13 +403,19 @@ def test_cli_friction_and_torque_limit_flags(capsys):
     from thesis_ctl.cli import main
 
     base = ["run", "--robot", "z1", "--controller", "computed_torque", "--duration", "0.1"]
-    assert main([*base, "--json"]) == 0
+    assert main([*base, "--json", "--friction-compensation", "off"]) == 0
     real = json.loads(capsys.readouterr().out)
+    assert main([*base, "--json"]) == 0
+    ff = json.loads(capsys.readouterr().out)
     assert main([*base, "--json", "--no-friction"]) == 0
     ideal = json.loads(capsys.readouterr().out)
-    # the law's model is the rigid arm: exact tracking only on the ideal plant
+    # without the feedforward the law's model is the rigid arm: exact tracking only on the
+    # ideal plant (where --no-friction also turns the feedforward off)
     assert max(ideal["metrics"]["rms_tracking_error"]) < 1e-9
     assert max(real["metrics"]["rms_tracking_error"]) > 1e-4
+    assert max(ff["metrics"]["rms_tracking_error"]) < 0.1 * max(
+        real["metrics"]["rms_tracking_error"]
+    )
     assert main([*base, "--json", "--torque-limits"]) == 0
     limited = json.loads(capsys.readouterr().out)
     assert len(limited["metrics"]["saturated_fraction"]) == len(limited["metrics"]["max_torque"])

@@ -235,6 +235,11 @@ class RunSpec:
         Overrides of the law's defaults.
     parameterization
         For adaptive laws (``"auto"`` by default; ignored by the others).
+    friction_compensation
+        The law's friction feedforward B̂ṙ + F̂_c sgn(ṙ) from the model's URDF friction:
+        ``"auto"`` (default), ``"on"``, ``"off"``
+        (:class:`~thesis_ctl.controllers.base.Controller`; ``"auto"`` is ``"off"`` on an ideal
+        plant, ``options={"friction": False}``).
     velocity_noise, noise_bandwidth, encoder_resolution, seed
         Measurement model (the seed also seeds generic references).
     payload
@@ -267,6 +272,7 @@ class RunSpec:
     method: str = "rk4"
     gains: dict[str, Any] = field(default_factory=dict)
     parameterization: str = "auto"
+    friction_compensation: str = "auto"
     velocity_noise: float = 0.0
     noise_bandwidth: float | None = None
     encoder_resolution: float | None = None
@@ -366,7 +372,10 @@ def simulate_spec(spec: RunSpec, *, progress: bool = False):
         plant = plant.with_payload(spec.payload[0], spec.payload[1])
     ref = reference_for(plant, spec.trajectory, spec.seed)
     extra = {"parameterization": spec.parameterization} if adaptive else {}
-    law = cls(model, **extra, **spec.gains)
+    fc = spec.friction_compensation
+    if fc == "auto" and spec.options.get("friction") is False:
+        fc = "off"  # an ideal plant (--no-friction): the arm's friction is ignored on both sides
+    law = cls(model, friction_compensation=fc, **extra, **spec.gains)
     dt = law_step(law, spec.dt)
     Ts = spec.options.get("control_period")
     if Ts is not None and spec.dt is None and isinstance(Ts, (int, float)) and Ts > 0:

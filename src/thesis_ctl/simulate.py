@@ -267,6 +267,16 @@ def simulate(
     sensor = measurement.bind(n, dt, n_steps, controller.measures)
     x, theta_star = _initial_state(plant, controller, reference, q0, v0, initial_error, theta0)
 
+    if not friction and getattr(controller, "friction_feedforward", None) is not None:
+        import warnings
+
+        warnings.warn(
+            f"{controller.id}: the law adds its model's friction B̂ṙ + F̂c sgn(ṙ), but the plant "
+            "is ideal (friction=False); build the law with friction_compensation='off' to "
+            "ignore the arm's friction on both sides",
+            UserWarning,
+            stacklevel=2,
+        )
     sim = _Loop(plant, controller, reference, sensor, disturbance, check)
     # --- plant hook (thesis_ctl.plant): friction, effort limits, energy check ---
     plant_meta = _plant.attach(
@@ -301,6 +311,7 @@ def simulate(
         "controller_model": controller.robot.name,
         "gains": {k: _gain_json(v) for k, v in controller.gains.items()},
         "parameterization": getattr(getattr(controller, "param", None), "kind", None),
+        "friction_feedforward": _feedforward_json(controller),
         "reference": getattr(reference, "name", type(reference).__name__),
         "method": opts.method,
         "dt": dt,
@@ -349,6 +360,14 @@ def simulate(
     _record_saturation(sim, meta)  # plant hook
     meta["wall_time"] = time.perf_counter() - t_wall
     return rec.result(controller, meta, theta_star)
+
+
+def _feedforward_json(controller) -> dict | None:
+    """The law's friction feedforward B̂ṙ + F̂_c sgn(ṙ) (None: not applied)."""
+    ff = getattr(controller, "friction_feedforward", None)
+    if ff is None:
+        return None
+    return {"damping": ff.b.tolist(), "coulomb": ff.fc.tolist()}
 
 
 def _record_saturation(sim, meta) -> None:  # plant hook

@@ -26,7 +26,9 @@ def cmd_gains(args) -> int:
     from thesis_ctl.experiments import load_arm, resolve_controller
 
     robot = load_arm(args.robot, args.lock_joints)
-    law = resolve_controller(args.controller)(robot, **parse_set(args.set or []))
+    law = resolve_controller(args.controller)(
+        robot, friction_compensation=args.friction_compensation, **parse_set(args.set or [])
+    )
     rep = gains_report(law)
     if args.json:
         print(json.dumps(rep))
@@ -72,4 +74,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--controller", required=True, metavar="ID", help=CONTROLLER_HELP)
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a gain")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    from thesis_ctl.cli.run import add_friction_compensation_argument
+
+    add_friction_compensation_argument(p)
     p.set_defaults(func=cmd_gains)

@@ -91,6 +91,7 @@ def spec_from_args(
         method=getattr(args, "method", "rk4"),
         gains=parse_set(getattr(args, "set", None) or []),
         parameterization=getattr(args, "parameterization", None) or "auto",
+        friction_compensation=getattr(args, "friction_compensation", "auto"),
         velocity_noise=args.velocity_noise,
         noise_bandwidth=getattr(args, "noise_bandwidth", None),
         encoder_resolution=getattr(args, "encoder_resolution", None),
@@ -256,7 +257,20 @@ def add_simulation_arguments(p: argparse.ArgumentParser, *, dt_help: str) -> Non
         action="store_true",
         help="clip τ at the URDF effort limits; the metrics report the saturated fraction",
     )
+    add_friction_compensation_argument(p)
     add_control_rate_argument(p)
+
+
+def add_friction_compensation_argument(p: argparse.ArgumentParser) -> None:
+    """``--friction-compensation`` (run, compare, gains)."""
+    p.add_argument(
+        "--friction-compensation",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help="add the model's URDF joint friction at the reference velocity, B̂ṙ + F̂c sgn(ṙ), "
+        "to the law's torque: auto (default) when the model has friction and the law does not "
+        "estimate it (a +friction parameterization), on, or off (the thesis's laws as printed)",
+    )
 
 
 def add_control_rate_argument(p: argparse.ArgumentParser) -> None:

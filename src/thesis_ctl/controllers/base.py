@@ -13,6 +13,20 @@ the plant) and its gains, which are validated on construction. It declares
 
 A law that measures q̈ (acceleration feedback, eq. 3.5) must be affine in it, with
 ``dtau_da(t, z, meas, ref)`` = ∂τ/∂q̈; the simulator then solves the algebraic loop exactly.
+
+Friction feedforward (not in the thesis, whose arms have none; docs/plant.md, errata G1). When
+the controller's model has URDF joint friction (``<dynamics damping friction>``: B̂, F̂_c) and
+the law does not estimate it (a ``+friction`` parameterization), the law's torque gets the
+model's friction at the reference velocity,
+
+    τ = τ_law + B̂ ṙ + F̂_c sgn(ṙ),
+
+the friction term of the model's inverse dynamics M̂ r̈ + Ĉ ṙ + ĝ + B̂ ṙ + F̂_c sgn(ṙ) that a
+model-based law would otherwise leave out. It is taken at ṙ, not at the measured q̇: it needs no
+velocity measurement (the observer laws measure q only) and adds no feedback; the residual
+B(q̇ − ṙ) is dissipative. ``friction_compensation="off"`` removes it, ``"on"`` requires a model
+with friction, ``"auto"`` (default) applies it when the model has friction and the law does not
+estimate it.
 """
 
 from __future__ import annotations
@@ -29,6 +43,7 @@ from thesis_ctl.errors import ConfigError, GainError
 from thesis_ctl.robot import Robot
 
 __all__ = [
+    "FRICTION_COMPENSATION",
     "Controller",
     "Gain",
     "Measurement",
@@ -68,6 +83,35 @@ def sgn(x: np.ndarray, width: float = 0.0) -> np.ndarray:
     return np.sign(x)
 
 
+#: the values of the ``friction_compensation`` option
+FRICTION_COMPENSATION = ("auto", "on", "off")
+
+
+class FrictionFeedforward:
+    """τ_law + B̂ ṙ + F̂_c sgn(ṙ): a law's ``calc`` with the model's friction at ṙ added.
+
+    Installed as the instance's ``calc`` by :class:`Controller` (picklable: it calls the law's
+    class method on the law, not a bound method).
+    """
+
+    __slots__ = ("_calc", "b", "fc", "law")
+
+    def __init__(self, law: Controller, b: np.ndarray, fc: np.ndarray):
+        self.law = law
+        self._calc = type(law).calc
+        self.b = b
+        self.fc = fc
+
+    def __call__(self, t, z, meas, ref):
+        tau, zdot = self._calc(self.law, t, z, meas, ref)
+        rd = ref[1]
+        return tau + self.b * rd + self.fc * np.sign(rd), zdot
+
+    def torque(self, rd: np.ndarray) -> np.ndarray:
+        """The feedforward alone, B̂ ṙ + F̂_c sgn(ṙ)."""
+        return self.b * rd + self.fc * np.sign(rd)
+
+
 @dataclass(frozen=True)
 class Gain:
     """Specification of one gain.
@@ -102,6 +146,10 @@ class Controller(ABC):
     ----------
     robot
         The controller's model (estimated/nominal). A private copy is kept.
+    friction_compensation
+        ``"auto"`` (default), ``"on"`` or ``"off"``: the model's joint friction at ṙ added to
+        τ (see the module docstring); :attr:`friction_feedforward` is the installed term or
+        None.
     **gains
         Gains by name; missing ones take :meth:`default_gains`.
     """
@@ -126,7 +174,7 @@ class Controller(ABC):
     #: gain specifications
     gain_specs: ClassVar[Mapping[str, Gain]] = {}
 
-    def __init__(self, robot: Robot, **gains: Any):
+    def __init__(self, robot: Robot, *, friction_compensation: str = "auto", **gains: Any):
         if not isinstance(robot, Robot):
             raise TypeError(f"{self.id}: expected a thesis_ctl Robot, got {type(robot).__name__}")
         self.robot = robot.copy()
@@ -155,6 +203,35 @@ class Controller(ABC):
         for name, spec in self.gain_specs.items():
             self.gains[name] = self._check_gain(name, spec, merged[name])
         self.setup()
+        self.friction_feedforward: FrictionFeedforward | None = None
+        self._install_friction_feedforward(friction_compensation)
+
+    def _install_friction_feedforward(self, mode: str) -> None:
+        law = self.id or type(self).__name__
+        if mode not in FRICTION_COMPENSATION:
+            raise ConfigError(
+                f"{law}: friction_compensation must be one of {', '.join(FRICTION_COMPENSATION)}"
+                f", got {mode!r}"
+            )
+        b, fc = self.robot.damping, self.robot.friction
+        has = bool(np.any(b != 0.0) or np.any(fc != 0.0))
+        from thesis_ctl.parameters import FrictionParameterization
+
+        estimates = isinstance(getattr(self, "param", None), FrictionParameterization)
+        if mode == "on" and not has:
+            raise ConfigError(
+                f"{law}: friction_compensation='on' but the model {self.robot.name!r} has no "
+                "joint damping or friction (URDF <dynamics>)"
+            )
+        if mode == "on" and estimates:
+            raise ConfigError(
+                f"{law}: friction_compensation='on' with a +friction parameterization: the law "
+                "already estimates the friction; use 'auto' or 'off'"
+            )
+        if mode == "off" or not has or estimates:
+            return
+        self.friction_feedforward = FrictionFeedforward(self, _frozen(b), _frozen(fc))
+        self.calc = self.friction_feedforward  # type: ignore[method-assign]
 
     # -------------------------------------------------------------- to override
     #: the law whose printed gains this one uses (a variant may share its parent's); None: id
