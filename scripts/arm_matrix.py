@@ -4,6 +4,7 @@ Usage::
 
     python scripts/arm_matrix.py [--duration 3] [--theta0 zero half] [--workers 2]
                                  [--arms ur5 panda] [--laws pd_gravity ...] [--write docs/arms.md]
+                                 [--cells cells.jsonl]
 
 The arms are found from example-robot-data's loader (:func:`thesis_ctl.loading.arm_names`), not
 a hand list. Each run uses the law's default gains (printed on the thesis arms, designed from the
@@ -12,11 +13,17 @@ step), on the default ``sines`` reference. A cell is the worst-joint tracking er
 max_t |e_i| / max_t |r_i| in %, ``DIV@t`` for a divergence, ``ERR`` for a run that raised.
 Targets (issue 11): no divergence (``accel_printed`` exempt), worst joint ≤ 10 % (``pd_gravity``
 ≤ 30 %). With ``--write`` the table replaces the block between the matrix markers of that file.
+
+``--cells FILE`` keeps every finished cell as one JSON line (with the git commit it was measured
+at): a cell already in the file is not run again, so a long matrix can be resumed or run in parts,
+and the table is built from the file's cells (the summary names the commits).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import subprocess
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -101,6 +108,39 @@ def _cell(job):
     return dt, outs
 
 
+def _commit() -> str:
+    """The git commit of the scripts' tree (with ``+dirty`` for uncommitted changes)."""
+    here = Path(__file__).resolve().parent
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=here, capture_output=True, text=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no", "--", "../src"],
+            cwd=here,
+            capture_output=True,
+            text=True,
+        ).stdout.strip()
+    except OSError:
+        return "unknown"
+    return (head or "unknown") + ("+dirty" if dirty else "")
+
+
+def _cell_key(arm, law, theta0, duration, dt, options) -> str:
+    return json.dumps([arm, law, theta0, duration, dt, options], sort_keys=True)
+
+
+def _load_cells(path: Path | None) -> dict[str, dict]:
+    out: dict[str, dict] = {}
+    if path is None or not path.exists():
+        return out
+    for line in path.read_text().splitlines():
+        if line.strip():
+            rec = json.loads(line)
+            out[rec["key"]] = rec
+    return out
+
+
 def verdict(law: str, status: str, worst: float | None) -> bool:
     if law in EXEMPT:
         return True
@@ -125,25 +165,60 @@ def main(argv: list[str] | None = None) -> int:
         help="saturate τ at the URDF effort limits; cells then add the largest saturated fraction",
     )
     ap.add_argument("--write", type=Path, default=None, help="markdown file to put the table in")
+    ap.add_argument(
+        "--cells",
+        type=Path,
+        default=None,
+        help="JSON-lines file of finished cells: skip those already there, append new ones",
+    )
     args = ap.parse_args(argv)
 
     arms = args.arms or fixed_base_arms()
     laws = args.laws or list(REGISTRY)
     t0 = time.perf_counter()
     options = {"torque_limits": True} if args.torque_limits else {}
-    jobs = [
-        (arm, law, tuple(args.theta0), args.duration, args.dt, options)
-        for arm in arms
-        for law in laws
-    ]
-    outcomes = []
+    from thesis_ctl.experiments import RunOutcome
+
+    done = _load_cells(args.cells)
+    commit = _commit()
+    jobs, outcomes = [], []
     steps: dict[tuple[str, str], float] = {}
+    commits: set[str] = set()
+    for arm in arms:
+        for law in laws:
+            job = (arm, law, tuple(args.theta0), args.duration, args.dt, options)
+            recs = [
+                done.get(_cell_key(arm, law, th, args.duration, args.dt, options))
+                for th in args.theta0
+            ]
+            if all(r is not None for r in recs):
+                for r in recs:
+                    assert r is not None
+                    outcomes.append(RunOutcome.from_dict(r["outcome"]))
+                    commits.add(r["commit"])
+                steps[(arm, law)] = recs[0]["dt"]
+            else:
+                jobs.append(job)
+    n_runs = len(jobs) * len(args.theta0)
+    sink = args.cells.open("a") if args.cells is not None else None
     with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
-        for dt, outs in pool.map(_cell, jobs):
+        for k, (dt, outs) in enumerate(pool.map(_cell, jobs)):
             outcomes.extend(outs)
             steps[(outs[0].spec.robot, outs[0].spec.law)] = dt
-            if sys.stderr.isatty():
-                print(f"\r{len(outcomes)}/{len(jobs) * len(args.theta0)}", end="", file=sys.stderr)
+            if sink is not None:
+                commits.add(commit)
+                for o in outs:
+                    key = _cell_key(
+                        o.spec.robot, o.spec.law, o.spec.theta0, args.duration, args.dt, options
+                    )
+                    rec = {"key": key, "commit": commit, "dt": dt, "outcome": o.to_dict()}
+                    sink.write(json.dumps(rec) + "\n")
+                sink.flush()
+            print(f"{(k + 1) * len(args.theta0)}/{n_runs} runs", file=sys.stderr, flush=True)
+    if sink is not None:
+        sink.close()
+    if args.cells is None:
+        commits.add(commit)
     wall = time.perf_counter() - t0
     cells: dict[tuple[str, str], list[str]] = {}
     passed = total = 0
@@ -178,7 +253,9 @@ def main(argv: list[str] | None = None) -> int:
     summary = (
         f"{passed} of {total} runs meet the target ({len(arms)} arms × {len(laws)} laws × "
         f"θ̂(0) ∈ {{{', '.join(args.theta0)}}}, {args.duration:g} s; {wall:.0f} s wall time with "
-        f"{args.workers} workers). Cells: worst-joint tracking error in % per θ̂(0) "
+        f"{args.workers} workers; measured at {', '.join(sorted(commits))}"
+        f"{'' if args.cells is None else f', {len(jobs)} of {len(arms) * len(laws)} cells run now'}"
+        "). Cells: worst-joint tracking error in % per θ̂(0) "
         f"({' / '.join(args.theta0)}), then the step used; bold: misses the target."
         + (
             " With effort limits: (sat X%) = the largest fraction of time a joint saturated."
