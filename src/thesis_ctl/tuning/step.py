@@ -158,6 +158,7 @@ def safe_dt(
         type(controller).__name__,
         controller.robot.parameters().tobytes(),
         repr(sorted((k, np.asarray(v).tobytes()) for k, v in controller.gains.items())),
+        getattr(controller, "friction_feedforward", None) is not None,  # its probe's loop
         margin,
         dt_max,
         dt_min,
