@@ -200,3 +200,39 @@ def test_pd_gains_add_omega_b_for_joint_damping():
     d = design_inertia(arm)
     np.testing.assert_allclose(kp, w * w * d + w * arm.damping)
     np.testing.assert_allclose(kd, 2 * z * w * d)
+
+
+def test_the_probe_halves_a_sgn_laws_step_until_the_model_tracks():
+    """observer_extended on the double pendulum diverges at 1 ms after 0.5 s (the old 0.3 s
+    probe passed it): the probe's step tracks within its tolerance on a fresh run, twice it
+    does not, and the trace says so."""
+    import math
+
+    from thesis_ctl.experiments import reference_for
+    from thesis_ctl.metrics import thesis_metrics
+    from thesis_ctl.simulate import simulate
+    from thesis_ctl.tuning import step as step_mod
+
+    robot = load_robot("double_pendulum")
+    law = make("observer_extended", robot.copy())
+    dt, trace = step_mod.probe_step(law, 1e-3)
+    assert [d for d, _ in trace] == [1e-3 / 2**k for k in range(len(trace))]
+    assert trace[-1][0] == dt < 1e-3
+    ref = reference_for(robot)
+
+    def worst(h):
+        res = simulate(
+            robot.copy(),
+            law,
+            ref,
+            duration=step_mod.PROBE_DURATION,
+            dt=h,
+            raise_on_divergence=False,
+            record_every=max(1, round(1e-3 / h)),
+        )
+        return math.inf if res.diverged else max(thesis_metrics(res)["tracking_error_pct"])
+
+    assert worst(dt) <= step_mod.PROBE_TOLERANCE
+    assert worst(2 * dt) > step_mod.PROBE_TOLERANCE
+    # and safe_dt is that step, rounded down to two digits
+    assert safe_dt(law) <= dt and safe_dt(law) > 0.9 * dt

@@ -45,9 +45,21 @@ def cmd_gains(args) -> int:
         f"  velocity limits {_fmt(b['velocity_limit'])}\n  effort limits {_fmt(b['effort_limit'])}"
     )
     print(
-        f"step: fastest closed-loop mode {rep['fastest_mode']:.4g} 1/s → safe RK4 step "
-        f"{rep['safe_dt']:g} s"
+        f"step: fastest closed-loop mode {rep['fastest_mode']:.4g} 1/s → RK4 step "
+        f"{rep['linear_mode_dt']:.3g} s"
+        + (
+            "; sgn terms: probed (0.5 s on the model, halved until it tracks within 2 %) → "
+            if rep["step_probe"]
+            else " → "
+        )
+        + f"safe step {rep['safe_dt']:g} s"
     )
+    for p in rep["step_probe"]:
+        e = p["worst_tracking_error_pct"]
+        print(
+            f"  probe (0.5 s on the model): dt {p['dt']:g} s → "
+            + ("diverged" if e is None else f"worst-joint error {e:.3g} %")
+        )
     conds = rep["conditions"]
     if not conds:
         print("conditions: none encoded for this law (see thesis_ctl.tuning.conditions)")

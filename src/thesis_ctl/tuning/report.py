@@ -11,7 +11,7 @@ import numpy as np
 from thesis_ctl.controllers.base import Controller
 from thesis_ctl.tuning.bounds import arm_bounds
 from thesis_ctl.tuning.conditions import conditions
-from thesis_ctl.tuning.step import fastest_mode, safe_dt
+from thesis_ctl.tuning.step import RK4_RADIUS, fastest_mode, probe_trace, safe_dt
 
 __all__ = ["gains_report"]
 
@@ -30,7 +30,9 @@ def _plain(x: Any) -> Any:
 
 
 def gains_report(law: Controller) -> dict[str, Any]:
-    """{law, robot, gains, source, bounds, fastest_mode, safe_dt, conditions} of a built law."""
+    """{law, robot, gains, source, bounds, fastest_mode, safe_dt, step_probe, conditions} of a
+    built law (``step_probe``: the runs that confirmed the step of a law with sgn terms, each
+    step with its worst-joint error, None for a divergence; [] for a smooth law)."""
     from thesis_ctl.controllers import printed_gains
 
     b = arm_bounds(law.robot)
@@ -41,7 +43,12 @@ def gains_report(law: Controller) -> dict[str, Any]:
         "gains_source": "printed (thesis)" if printed else "the law's generic_gains for this arm",
         "gains": {k: _plain(v) for k, v in law.gains.items()},
         "bounds": b.to_dict(),
-        "fastest_mode": fastest_mode(law),
+        "fastest_mode": (lam := fastest_mode(law)),
+        "linear_mode_dt": min(1e-3, RK4_RADIUS / (2.0 * lam)) if lam > 0 else 1e-3,
         "safe_dt": safe_dt(law),
+        "step_probe": [
+            {"dt": d, "worst_tracking_error_pct": (e if np.isfinite(e) else None)}
+            for d, e in probe_trace(law)
+        ],
         "conditions": [c.to_dict() for c in conditions(law, b)],
     }

@@ -13,20 +13,41 @@ For a law with a hard sgn (no boundary layer) the linearisation is taken off the
 surface (the observer estimates offset by a small deterministic amount): it captures the linear
 observer and controller modes; the switching itself chatters with amplitude ∝ dt, which no
 eigenvalue describes, so for every law with sgn terms (``smooth = False``) the step is then
-confirmed by a probe: a 0.3 s run on the law's own model from θ̂(0) = 0, halving the step (at
-most twice, not below 25 µs) until it does not diverge (if it still does, the step is not the
-cause and the linear-mode step stands). With a boundary layer w the saturation's slope λ₁/w
-is a real, stiff mode and enters (the "λ1·dt/w ≲ 2" rule of the observer laws).
+confirmed by a probe (:func:`probe_step`): a PROBE_DURATION = 0.5 s run on the law's own model
+(plant = model, its friction included; an adaptive law from θ̂(0) = θ*), on the default
+reference, halving the
+step (not below 25 µs) until the run neither diverges nor tracks worse than PROBE_TOLERANCE =
+2 % (worst joint). The chattering's error shrinks with dt; an error that does not (a halving
+that leaves more than 80 % of it, e.g. an adaptation transient) is not the step's, and the
+larger step stands; if every step diverges the step is not the cause either, and the
+linear-mode step stands. With a boundary layer w the saturation's slope λ₁/w is a real, stiff
+mode and enters (the "λ1·dt/w ≲ 2" rule of the observer laws).
+
+Why an error tolerance, not divergence alone (errata G-step): at 1 ms the sliding-observer
+laws' chattering grows slowly on light arms and diverged after the old 0.3 s divergence-only
+probe had passed (observer_extended on the double pendulum at 0.53 s, finger_edu at 1.16 s with
+0.5 ms, so100 at 2.7 s with 0.25 ms; so101 needed 0.125 ms, three halvings, more than the old
+two). Their error after 0.5 s already shows it (23.7 %, 2.5 %, 10.9 %).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from thesis_ctl.controllers.base import Controller, Measurement
 from thesis_ctl.tuning.bounds import sample_configurations
 
-__all__ = ["RK4_RADIUS", "closed_loop_jacobian", "fastest_mode", "resolve_dt", "safe_dt"]
+__all__ = [
+    "RK4_RADIUS",
+    "closed_loop_jacobian",
+    "fastest_mode",
+    "probe_step",
+    "probe_trace",
+    "resolve_dt",
+    "safe_dt",
+]
 
 #: |hλ| inside which RK4 is stable along both axes (a little inside 2.785 and 2.828)
 RK4_RADIUS = 2.6
@@ -95,24 +116,38 @@ def fastest_mode(law: Controller, *, n_samples: int = 4, seed: int = 0) -> float
 _CACHE: dict[tuple, float] = {}
 
 
-#: length (s) and halvings of the probe run of a discontinuous law
-PROBE_DURATION = 0.3
-PROBE_HALVINGS = 2
+#: length (s) of the probe run of a discontinuous law, and the most halvings it tries
+PROBE_DURATION = 0.5
+PROBE_HALVINGS = 6
 #: the probe does not go below this step
 PROBE_FLOOR = 2.5e-5
+#: worst-joint tracking error (%) a probe run must stay within
+PROBE_TOLERANCE = 2.0
+#: a halving that keeps more than this share of the error shows the error is not the step's
+PROBE_NO_GAIN = 0.8
+
+#: (dt, worst error % or inf for a divergence) of each probe run, by safe_dt's cache key
+_TRACE: dict[tuple, list[tuple[float, float]]] = {}
 
 
-def _probe(controller: Controller, dt: float, dt_min: float) -> float:
-    """For a law with sgn switching no eigenvalue bounds the step: run it on its own model
-    (plant = model, θ̂(0) = 0, the default reference) for PROBE_DURATION s and halve the step,
-    at most PROBE_HALVINGS times (not below PROBE_FLOOR), until the run does not diverge; if it
-    still diverges the step is not the cause, and the linear-mode step is returned."""
+def probe_step(controller: Controller, dt: float, dt_min: float = 0.0) -> tuple[float, list]:
+    """The step of a law with sgn switching, confirmed by runs (module docstring).
+
+    Runs the law on its own model (plant = model; an adaptive law from θ̂(0) = θ*, so that the
+    error is the step's, not the adaptation's; the default reference) for
+    PROBE_DURATION s at ``dt``, ``dt``/2, … (not below PROBE_FLOOR or ``dt_min``) and returns
+    the first step whose run neither diverges nor tracks worse than PROBE_TOLERANCE %; a
+    halving that leaves more than PROBE_NO_GAIN of the error returns the larger step (the error
+    is not the step's), and if every run diverges ``dt`` itself. Also returns the trace
+    [(dt, worst error % or inf), ...].
+    """
+    from thesis_ctl.metrics import thesis_metrics
     from thesis_ctl.simulate import simulate
     from thesis_ctl.tuning.references import reference_for
 
     plant = controller.robot.copy()
     ref = reference_for(plant)
-    first = dt
+    trace: list[tuple[float, float]] = []
     for _ in range(PROBE_HALVINGS + 1):
         res = simulate(
             plant,
@@ -120,16 +155,39 @@ def _probe(controller: Controller, dt: float, dt_min: float) -> float:
             ref,
             duration=PROBE_DURATION,
             dt=dt,
-            theta0="zero",
+            theta0="true" if getattr(controller, "adaptive", False) else "zero",
             raise_on_divergence=False,
             record_every=max(1, round(1e-3 / dt)),
         )
-        if not res.diverged:
-            return dt
+        err = math.inf if res.diverged else max(thesis_metrics(res)["tracking_error_pct"])
+        trace.append((dt, err))
+        if err <= PROBE_TOLERANCE:
+            return dt, trace
+        if len(trace) > 1 and math.isfinite(trace[-2][1]) and err > PROBE_NO_GAIN * trace[-2][1]:
+            return trace[-2][0], trace  # halving did not help: the error is not the step's
         if dt / 2.0 < max(dt_min, PROBE_FLOOR):
             break
         dt = dt / 2.0
-    return first  # a smaller step does not help: the divergence is not the step's
+    finite = [d for d, e in trace if math.isfinite(e)]
+    return (finite[-1] if finite else trace[0][0]), trace
+
+
+def probe_trace(controller: Controller) -> list[tuple[float, float]]:
+    """The probe runs behind :func:`safe_dt` of this law ([] for a smooth law)."""
+    safe_dt(controller)
+    return list(_TRACE.get(_key(controller, 2.0, 1e-3, 1e-6), []))
+
+
+def _key(controller: Controller, margin: float, dt_max: float, dt_min: float) -> tuple:
+    return (
+        type(controller).__name__,
+        controller.robot.parameters().tobytes(),
+        repr(sorted((k, np.asarray(v).tobytes()) for k, v in controller.gains.items())),
+        getattr(controller, "friction_feedforward", None) is not None,  # its probe's loop
+        margin,
+        dt_max,
+        dt_min,
+    )
 
 
 def safe_dt(
@@ -154,15 +212,7 @@ def safe_dt(
     float
         The step in s, rounded down to 2 significant digits. Cached per law, model and gains.
     """
-    key = (
-        type(controller).__name__,
-        controller.robot.parameters().tobytes(),
-        repr(sorted((k, np.asarray(v).tobytes()) for k, v in controller.gains.items())),
-        getattr(controller, "friction_feedforward", None) is not None,  # its probe's loop
-        margin,
-        dt_max,
-        dt_min,
-    )
+    key = _key(controller, margin, dt_max, dt_min)
     hit = _CACHE.get(key)
     if hit is not None:
         return hit
@@ -170,7 +220,7 @@ def safe_dt(
     dt = dt_max if lam <= 0.0 else min(dt_max, RK4_RADIUS / (margin * lam))
     dt = max(dt_min, dt)
     if not controller.smooth:
-        dt = _probe(controller, dt, dt_min)
+        dt, _TRACE[key] = probe_step(controller, dt, dt_min)
     e = int(np.floor(np.log10(dt))) - 1
     dt = float(f"{np.floor(dt / 10.0**e):.0f}e{e}")
     _CACHE[key] = dt
@@ -189,10 +239,14 @@ def resolve_dt(controller: Controller, dt: float | None, *, warn=None) -> float:
     if dt is None:
         return safe
     if dt > safe * (1.0 + 1e-9):
+        why = (
+            "its sgn terms' probe runs on the model, `thesis-ctl gains` shows them"
+            if not controller.smooth
+            else f"RK4 against its fastest closed-loop mode, {fastest_mode(controller):.4g} 1/s"
+        )
         msg = (
             f"thesis-ctl: warning: --dt {dt:g} exceeds the safe step {safe:g} s of "
-            f"{controller.id} on {controller.robot.name} (RK4 against its fastest closed-loop "
-            f"mode, {fastest_mode(controller):.4g} 1/s); the run may diverge"
+            f"{controller.id} on {controller.robot.name} ({why}); the run may diverge"
         )
         (warn or (lambda m: print(m, file=sys.stderr)))(msg)
     return dt
