@@ -1,6 +1,9 @@
 #!/usr/bin/env python3
 """The thesis's laws under sampling (see :mod:`thesis_ctl.sampled_study`).
 
+The same study runs as a section of ``thesis-ctl reproduce`` (0.5 s) and as ``thesis-ctl compare
+--sampling-study 5000,2000,1000,500`` (with compare's options).
+
 Usage: python scripts/sampled_study.py [--out DIR] [--duration S] [--rates 5000,2000,1000,500]
        [--laws ID,ID] [--robot SRC] [--trajectory SPEC] [--workers N]
 """

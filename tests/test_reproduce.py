@@ -85,6 +85,7 @@ def test_smoke_reproduction_of_every_table_with_studies(tmp_path):
     for t, spec in TABLES.items():
         assert f"## Table {t} — {spec.title}" in text
     assert "## Study: velocity noise" in text and "## Study: payload step" in text
+    assert "## Study: the laws under sampling" in text
     rows = list(csv.DictReader((out / "reproduction.csv").open()))
     n_cells = sum(len(v) for spec in TABLES.values() for r in spec.runs for v in r.printed.values())
     assert len(rows) == n_cells
@@ -94,12 +95,14 @@ def test_smoke_reproduction_of_every_table_with_studies(tmp_path):
     assert len(data["claims"]) == sum(len(s.claims) for s in TABLES.values())
     statuses = {r["status"] for r in data["runs"].values()}
     assert "error" not in statuses
+    assert {r["status"] for r in data["sampled_study"]} <= {"ok", "diverged"}
     figs = {p.name for p in (out / "figures").glob("*.png")}
     assert {
         "tableIII-payload.png",
         "tableV-x2_tilde.png",
         "study-noise.png",
         "study-payload.png",
+        "study-sampled.png",
     } <= figs
     # the measured numbers are those of the saved runs: recompute each from its result file
     from thesis_ctl.metrics import thesis_metrics

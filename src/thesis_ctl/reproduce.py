@@ -230,6 +230,8 @@ def reproduce(
     check_step: bool = True,
     studies: bool = False,
     bands: bool = False,
+    sampled: bool | None = None,
+    sampled_laws: Sequence[str] | None = None,
 ) -> dict[str, TableResult]:
     """Run the tables and (with ``out``) write the report, data and figures.
 
@@ -252,6 +254,14 @@ def reproduce(
     studies
         Also run the velocity-noise and payload studies (:mod:`thesis_ctl.studies`) and add
         them to the report.
+    sampled
+        Also run the sampled-data study (:mod:`thesis_ctl.sampled_study`: every law on
+        thesis_2dof_vertical, IJ, continuously and at 5, 2, 1 kHz and 500 Hz, for
+        :data:`~thesis_ctl.sampled_study.REPORT_DURATION` × ``duration_scale`` s) and add its
+        section (default: as ``studies``). Its divergences at the sampled rates are the
+        study's findings, not failures.
+    sampled_laws
+        The laws of that study (default: every registered law).
     bands
         Also run every reading of each table's unprinted settings (:data:`UNPRINTED`) and
         report, per cell, the band [min, max] over them, whether the printed number lies in
@@ -292,6 +302,19 @@ def reproduce(
             st.noise_specs(study_laws, duration_scale=duration_scale, save=save),
             st.payload_specs(duration_scale=duration_scale, save=save),
         )
+    sampled_specs: list[RunSpec] = []
+    if sampled if sampled is not None else studies:
+        from thesis_ctl import sampled_study as ss
+        from thesis_ctl.controllers import available
+
+        sampled_specs = ss.study_specs(
+            ss.base_specs(
+                list(available()) if sampled_laws is None else list(sampled_laws),
+                duration=ss.REPORT_DURATION * duration_scale,
+                save=None if out_path is None else str(out_path / "runs"),
+                prefix="sampled-",
+            )
+        )
     band_specs: list[tuple[str, str, Reading, RunSpec]] = []
     if bands:
         for t in needed:
@@ -301,22 +324,28 @@ def reproduce(
                         spec = band_spec(t, run.key, dict(reading), duration_scale)
                         band_specs.append((t, run.key, reading, spec))
     extra = [s for *_, s in study_specs[0]] + [s for _, s in study_specs[1]]
-    all_specs = [s for *_, s in specs] + [s for *_, s in band_specs] + extra
+    all_specs = [s for *_, s in specs] + [s for *_, s in band_specs] + extra + sampled_specs
     t0 = time.perf_counter()
     outcomes = run_many(
         all_specs,
         workers=workers,
         progress=_progress_printer(len(all_specs), sys.stderr) if progress else False,
-        desc="thesis tables" + (" and studies" if studies else ""),
+        desc="thesis tables" + (" and studies" if studies or sampled_specs else ""),
     )
     wall = time.perf_counter() - t0
     band_outcomes = outcomes[len(specs) : len(specs) + len(band_specs)]
+    n_sampled = len(sampled_specs)
+    sampled_rows = None
+    if sampled_specs:
+        sampled_rows = ss.study_rows(sampled_specs, outcomes[len(outcomes) - n_sampled :])
+        for o in outcomes[len(outcomes) - n_sampled :]:
+            o.result = None  # the rows have what they need; free the signals
     study_results = None
     if studies:
         study_results = st.collect(
             study_laws,
             *study_specs,
-            outcomes[len(specs) + len(band_specs) :],
+            outcomes[len(specs) + len(band_specs) : len(outcomes) - n_sampled],
             duration_scale=duration_scale,
         )
     outcomes = outcomes[: len(specs)]
@@ -333,7 +362,7 @@ def reproduce(
         for (t, key, reading, _), outcome in zip(band_specs, band_outcomes, strict=True):
             results[t].bands[key][reading] = outcome
     if out_path is not None:
-        _write(results, wanted, out_path, wall, workers, figures, study_results)
+        _write(results, wanted, out_path, wall, workers, figures, study_results, sampled_rows)
     return results
 
 
@@ -495,7 +524,9 @@ def _rows(results: dict[str, TableResult], wanted):
     return rows
 
 
-def _write(results, wanted, out: Path, wall: float, workers, figures: bool, studies=None) -> None:
+def _write(
+    results, wanted, out: Path, wall: float, workers, figures: bool, studies=None, sampled=None
+) -> None:
     from thesis_ctl import __version__
 
     rows = _rows(results, wanted)
@@ -665,6 +696,10 @@ def _write(results, wanted, out: Path, wall: float, workers, figures: bool, stud
         from thesis_ctl.studies import report_sections
 
         lines += report_sections(studies, out)
+    if sampled is not None:
+        from thesis_ctl.sampled_study import report_section
+
+        lines += report_section(sampled, out)
     atomic_write_text(out / "reproduction.md", "\n".join(lines) + "\n")
     data = {
         "tables": wanted,
@@ -691,6 +726,7 @@ def _write(results, wanted, out: Path, wall: float, workers, figures: bool, stud
         "not_varied": NOT_VARIED if banded else None,
         "expected_divergences": expected,
         "failures": failures,
+        "sampled_study": sampled,
         "runs": {
             o.spec.key: {
                 "status": o.status,

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import argparse
 import json
+import math
 import sys
 import time
 from typing import Any
@@ -87,12 +89,115 @@ def default_payload_frame(robot) -> str:
     return bodies[-1] if bodies else robot.model.frames[-1].name
 
 
+def rate_list(text: str) -> list[float]:
+    """``--sampling-study HZ,HZ,...``: positive finite rates, each once, fastest first."""
+    items = [x.strip() for x in text.split(",") if x.strip()]
+    if not items:
+        raise argparse.ArgumentTypeError("needs at least one rate in Hz, e.g. 5000,2000,1000,500")
+    rates = [positive_float(x) for x in items]
+    return sorted(set(rates), reverse=True)
+
+
+def _check_study_options(args) -> None:
+    """--sampling-study runs every rate itself; a given --dt must divide each period."""
+    if args.control_rate is not None:
+        raise ConfigError(
+            "--sampling-study runs each law continuously and at each of its rates: "
+            "leave out --control-rate"
+        )
+    if args.animate:
+        raise ConfigError("--animate is not available with --sampling-study")
+    if args.dt is not None:
+        for rate in args.sampling_study:
+            m = 1.0 / rate / args.dt
+            if m < 1.0 - 1e-9 or abs(m - round(m)) > 1e-9 * max(1.0, m):
+                raise ConfigError(
+                    f"--sampling-study {rate:g} Hz: the period {1.0 / rate:g} s is not a "
+                    f"multiple of --dt {args.dt:g} s (leave out --dt: each law's step, or "
+                    "the largest below it that divides the period)"
+                )
+
+
+def _sampling_study(args, specs, robot, ref_name, out) -> int:
+    """``compare --sampling-study``: each law continuously and at each rate (the runs, rows,
+    table and figure of :mod:`thesis_ctl.sampled_study`). Exit code 1 if a run raised, 3 if a
+    continuous run diverged; a divergence at a sampled rate is the study's finding (0)."""
+    from thesis_ctl import sampled_study as ss
+    from thesis_ctl.experiments import run_many
+
+    study = ss.study_specs(specs, args.sampling_study)
+    outcomes = run_many(
+        study,
+        workers=args.workers,
+        progress=not args.json and sys.stderr.isatty(),
+        desc="laws × rates",
+        resume=False,
+    )
+    rows = ss.study_rows(study, outcomes)
+    bad = ss.unexpected(rows)
+    code = EXIT_INTERNAL if any(r["status"] == "error" for r in rows) else 0
+    if not code and bad:
+        code = EXIT_DIVERGED
+    if args.json:
+        print(json.dumps(rows))
+    else:
+        rates = ", ".join(f"{x:g}" for x in args.sampling_study)
+        print(
+            f"{robot.name}, reference {ref_name}, {args.duration:g} s, θ̂(0) = {args.theta0}: "
+            f"each law continuously and sampled at {rates} Hz (τ held, z by forward Euler)"
+        )
+
+        def fmt(x, spec=".3g"):
+            return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, spec)
+
+        header = ["law", "rate (Hz)", "dt (s)", "RMS e (rad)", "e (%)", "RMS x̃₁ (rad)"]
+        header += ["chattering (N·m/s)", "diverged at (s)"]
+        table = [
+            [
+                r["law"],
+                "continuous" if r["rate"] is None else f"{r['rate']:g}",
+                fmt(r["dt"], ".4g"),
+                fmt(r.get("rms_e")),
+                fmt(r.get("e_pct")),
+                fmt(r.get("rms_x1_tilde")),
+                fmt(r.get("chattering")),
+                "error" if r["status"] == "error" else fmt(r["diverged_at"], ".4g"),
+            ]
+            for r in rows
+        ]
+        print(format_table(header, table))
+        sampled = [r for r in rows if r["rate"] is not None]
+        n_div = sum(r["status"] == "diverged" for r in sampled)
+        print(
+            f"{n_div} of {len(sampled)} sampled runs diverged: the study's finding, not a "
+            "failure (metrics up to the divergence)"
+        )
+        for r in bad:
+            what = "continuous run diverged" if r["status"] == "diverged" else "run failed"
+            detail = r["cause"] if r["status"] == "diverged" else r["error"].splitlines()[0]
+            print(f"  {r['law']}: {what} (not expected): {detail}")
+    if out is not None:
+        from thesis_ctl.result import atomic_write_text
+
+        command = "thesis-ctl " + " ".join(sys.argv[1:]) if sys.argv[1:] else ""
+        md, png = ss.write_report(rows, out, command=command)
+        atomic_write_text(out / "compare.json", json.dumps(rows, indent=1))
+        if not args.json:
+            print(f"wrote {md}, {png.name} and compare.json")
+    return code
+
+
 def cmd_compare(args) -> int:
     from dataclasses import replace
 
     from thesis_ctl.experiments import load_arm, reference_for, resolve_controller, run_many
     from thesis_ctl.metrics import METRIC_LABELS
 
+    study = getattr(args, "sampling_study", None)
+    if study:
+        _check_study_options(args)
+    if args.controllers is None and not study:
+        raise ConfigError("--controllers is required (a comma list of law ids)")
     out = out_dir(args.out)
     if args.animate:  # a missing viz extra fails before the runs, not after
         from thesis_ctl.viz import require_extra
@@ -102,7 +207,12 @@ def cmd_compare(args) -> int:
         from thesis_ctl.experiments import remove_stale_temporaries
 
         remove_stale_temporaries(out)
-    laws = list(dict.fromkeys(x.strip() for x in args.controllers.split(",") if x.strip()))
+    if args.controllers is None:  # --sampling-study: every registered law
+        from thesis_ctl.controllers import available
+
+        laws = list(available())
+    else:
+        laws = list(dict.fromkeys(x.strip() for x in args.controllers.split(",") if x.strip()))
     if not laws:
         raise ConfigError("--controllers needs at least one law id")
     for law in laws:
@@ -128,6 +238,8 @@ def cmd_compare(args) -> int:
         )
         for law in laws
     ]
+    if study:
+        return _sampling_study(args, specs, robot, ref_name, out)
     outcomes = run_many(
         specs,
         workers=args.workers,
@@ -261,7 +373,7 @@ def add_parsers(sub) -> None:
     p.add_argument(
         "--tables-only",
         action="store_true",
-        help="skip the velocity-noise and payload studies (run by default)",
+        help="skip the studies: velocity noise, payload, sampled-data control (run by default)",
     )
     p.add_argument(
         "--bands",
@@ -277,16 +389,31 @@ def add_parsers(sub) -> None:
         "compare",
         help="several laws on one arm: one table of metrics and overlay plots",
         description="Several laws on one arm: one table of metrics and overlay plots. Exit "
-        "code 3 if any run diverged, 1 if one failed.",
+        "code 3 if any run diverged, 1 if one failed. With --sampling-study: each law "
+        "continuously and as a digital controller at each rate; divergences at the sampled "
+        "rates are expected (the study's finding, exit code 0); exit code 3 only if a "
+        "continuous run diverged, 1 if a run failed.",
     )
     add_simulation_arguments(
         p, dt_help="integration step in s (default: each law's recommended step)"
     )
     p.add_argument(
         "--controllers",
-        required=True,
         metavar="ID,ID,...",
-        help="comma-separated laws; each a " + CONTROLLER_HELP,
+        help="comma-separated laws; each a " + CONTROLLER_HELP + " (required, except with "
+        "--sampling-study: default every registered law)",
+    )
+    p.add_argument(
+        "--sampling-study",
+        type=rate_list,
+        metavar="HZ,HZ,...",
+        help="the laws under sampling: each law continuously and sampled at each rate (τ held, "
+        "its state by forward Euler; as --control-rate); prints per run the RMS tracking "
+        "error, the % metric, the RMS observation error x̃₁, the chattering (RMS of Δτ/Ts over "
+        "the samples) and the divergence; with --out writes sampled-study.md, "
+        "sampled-study.png and compare.json. Divergences at the sampled rates are expected: "
+        "they are the study's finding and keep exit code 0 (3 only if a continuous run "
+        "diverges). E.g. --sampling-study 5000,2000,1000,500",
     )
     p.add_argument(
         "--payload",
