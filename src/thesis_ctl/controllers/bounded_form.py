@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from thesis_ctl.controllers.adaptive import generic_pd
 from thesis_ctl.controllers.base import Controller, Gain, norm
 from thesis_ctl.controllers.compensator import _case3_quadratic, _case3_rate, _lam, _Sig
 from thesis_ctl.controllers.dynamics import dynamics_bounds
@@ -37,23 +36,27 @@ class BoundedForm(Controller):
     .. math::
 
         \tau_i &= -[K_1 e]_i - [K_2\dot e]_i - \|e\|^2 [\sigma S]_i
-                  - \hat\rho_i\, \frac{S_i}{\max(|S_i|, \delta)}                 && (3.39)\\
+                  - \hat\rho_i\, \frac{S_i}{\max(|S_i|, \delta_i)}               && (3.39)\\
         \dot{\hat\theta}_i &= \operatorname{Proj}_{[0,\ \theta_{\max,i}]}\Big(k_g\,
-                  \varphi\, \frac{S_i^2}{\max(|S_i|, \delta)}\Big),
+                  \varphi\, \frac{S_i^2}{\max(|S_i|, \delta_i)}\Big),
                   \qquad \theta_{\max,i} = [M_M, C_M, G_M]_i                       && (3.40)
+
+    with the layer width δ_i = max(δ, ρ̂_i/s_i) (δ = ``boundary_layer``, s_i = ``layer_slope``;
+    s_i = 0: δ_i = δ).
 
     The model term Δ = M(q)r̈ + C(q, v_λ)ṙ + g(q) (what 3.39's ‖M̂‖r̈ + ‖Ĉ‖ṙ + ĝ stands for)
     is unknown, with |Δ_i| ≤ φᵀθ*_i for the true bounds θ*. The closed loop is case 3's with
-    the right-hand side −Δ − [ρ̂_i S_i/max(|S_i|, δ)], and V (3.42) = ½SᵀMS + ½eᵀK₁e +
+    the right-hand side −Δ − [ρ̂_i S_i/max(|S_i|, δ_i)], and V (3.42) = ½SᵀMS + ½eᵀK₁e +
     ½θ̃ᵀk_g⁻¹θ̃, θ̃ = θ̂ − θ*, has
 
     .. math::
 
         \dot V \le \dot V_{\text{case 3}}\big|_{\tilde\theta = 0}
-              + \sum_i \varphi^T\theta^*_i\Big(|S_i| - \frac{S_i^2}{\max(|S_i|,\delta)}\Big)
-              \le \dot V_{\text{case 3}} + \tfrac{\delta}{4}\sum_i\varphi^T\theta^*_i
+              + \sum_i \varphi^T\theta^*_i\Big(|S_i| - \frac{S_i^2}{\max(|S_i|,\delta_i)}\Big)
+              \le \dot V_{\text{case 3}} + \sum_i\tfrac{\delta_i}{4}\varphi^T\theta^*_i
 
-    (exactly the form of 3.43 for δ = 0, i.e. sgn(S_i); the projection keeps θ̂ in
+    (pointwise in time, so it holds for a δ_i that varies with ρ̂_i; exactly the form of 3.43
+    for δ_i = 0, i.e. sgn(S_i); the projection keeps θ̂ in
     [0, θ_max] — aim (i) of section 3.2, "prevented from going out of bounds" — and only
     removes terms from V̇ when θ* ≤ θ_max). The printed M_M = 20, C_M = 5 (Table IV) are these
     limits θ_max (for every row: a row bound never exceeds the matrix bound); they also make
@@ -64,16 +67,23 @@ class BoundedForm(Controller):
     along S can dominate SᵀΔ for an unknown Δ), and the bounds are per joint (the thesis's
     two scalars M_M, C_M with the unit vector S/‖S‖ put the whole bound on every joint and
     diverge on ur5 and the Panda, whose wrist inertias are 100× smaller than the shoulder's).
-    δ (``boundary_layer``) replaces sgn S_i by sat(S_i/δ): δ = 0 is the exact law
-    (discontinuous; it chatters with a fixed step), δ > 0 makes it Lipschitz, with slope
-    ρ̂_i/δ ≤ φᵀθ_max,i/δ (bounded thanks to the projection).
+    δ_i replaces sgn S_i by sat(S_i/δ_i): δ_i = 0 is the exact law (discontinuous; it chatters
+    with a fixed step). A fixed δ > 0 makes it Lipschitz, with slope ρ̂_i/δ ≤ φᵀθ_max,i/δ
+    (bounded thanks to the projection) — a slope that grows with the estimate and with φ. The
+    slope cap s_i (δ_i ≥ ρ̂_i/s_i; errata G-bnd-1) fixes it instead: inside the layer the bound
+    term is exactly −s_i S_i whatever ρ̂_i, outside it −ρ̂_i sgn S_i; with δ = 0 and every
+    s_i > 0 the law is Lipschitz (``is_smooth``) and its fastest mode does not depend on θ̂.
 
     Measures q and q̇. Gains: lambda0, K1, K2, sigma (diagonal), kg (3n×3n diagonal; state
     order M̂_M,1..n, Ĉ_M,1..n, Ĝ_M,1..n), M_M, C_M, G_M (≥ 0, scalar or per joint: the limits
-    θ_max), boundary_layer (δ ≥ 0). Printed defaults on the 2-DOF payload arm (Table IV):
-    λ₀ = 0.5, K1 = 75 I, K2 = 40 I, k_g = 12, σ = 5000 I, M_M = 20, C_M = 5 (G_M = 0: g ≡ 0
-    on that arm; δ = 0.05 is not printed). Generic arms: the PD gains of ``generic_pd``,
-    σ = K₂, k_g = 1, limits twice the sampled bounds of the controller's model, δ = 0.05.
+    θ_max), boundary_layer (δ ≥ 0), layer_slope (s_i ≥ 0, diagonal). Printed defaults on the
+    2-DOF payload arm (Table IV): λ₀ = 0.5, K1 = 75 I, K2 = 40 I, k_g = 12, σ = 5000 I,
+    M_M = 20, C_M = 5 (G_M = 0: g ≡ 0 on that arm; δ = 0.05 is not printed; no slope cap,
+    s = 0). Generic arms (:func:`thesis_ctl.tuning.design.bounded_gains`, errata G-bnd-1):
+    K1, K2 = σ, λ₀ from :func:`~thesis_ctl.tuning.design.model_free_pd` (K1 sized so that the
+    PD part alone holds the unit-scale bound φᵀθ*_i within ``position_tolerance``, K2 = 2ζωD_f,
+    λ₀ = ½ of A3's largest), limits θ_max twice the sampled bounds of the controller's model,
+    δ = 0 with s = K2, k_g,(j, i) = K2_i/(τ_a max φ_j²).
     """
 
     id = "bounded"
@@ -96,24 +106,31 @@ class BoundedForm(Controller):
         "boundary_layer": Gain(
             "scalar", "nonnegative", doc="δ: minimum width of sat(S_i/δ_i) (0 = sgn S_i)"
         ),
+        "layer_slope": Gain(
+            "diag",
+            "nonnegative",
+            doc="s_i: cap of the layer's slope, δ_i = max(δ, ρ̂_i/s_i) (0: no cap, δ_i = δ)",
+        ),
     }
 
     @classmethod
+    def default_gains(cls, robot):
+        """The printed gains (Tables IV, IX: no slope cap, ``layer_slope`` = 0) on a thesis
+        arm, else :meth:`generic_gains`."""
+        gains = super().default_gains(robot)
+        gains.setdefault("layer_slope", 0.0)
+        return gains
+
+    @classmethod
     def generic_gains(cls, robot):
-        kp, kd = generic_pd(robot)
-        bounds = dynamics_bounds(robot)
-        return {
-            "lambda0": 0.5,
-            "K1": kp,
-            "K2": kd,
-            "sigma": kd,
-            "kg": 1.0,
-            # limits: twice the sampled row bounds of the controller's model
-            "M_M": 2.0 * bounds[:, 0],
-            "C_M": 2.0 * bounds[:, 1],
-            "G_M": 2.0 * bounds[:, 2],
-            "boundary_layer": 0.05,
-        }
+        from thesis_ctl.tuning.design import law_gains
+
+        return law_gains(cls.id, robot)
+
+    @property
+    def is_smooth(self) -> bool:
+        """Lipschitz (solve_ivp may integrate it) when δ > 0 or every slope s_i is capped."""
+        return self._delta > 0.0 or bool(np.all(self._slope > 0.0))
 
     def _setup_parameterization(self, gains):
         self.p = 3 * self.n
@@ -130,6 +147,9 @@ class BoundedForm(Controller):
         self._lam0 = g["lambda0"]
         self._tmax = np.concatenate([g["M_M"], g["C_M"], g["G_M"]])
         self._delta = g["boundary_layer"]
+        self._slope = g["layer_slope"]
+        capped = self._slope > 0.0
+        self._inv_slope = np.where(capped, 1.0 / np.where(capped, self._slope, 1.0), 0.0)
 
     def state_blocks(self):
         return {"theta_hat": self.p}
@@ -153,16 +173,16 @@ class BoundedForm(Controller):
         phi = np.array([norm(rdd), norm(v - lam * e) * norm(rd), 1.0])
         return _Sig(e, ed, lam, ne, ed + lam * e), phi
 
-    def _layer(self, S):
-        """(S_i / max(|S_i|, δ), S_i² / max(|S_i|, δ)), with 0/0 = 0."""
-        den = np.maximum(np.abs(S), self._delta)
+    def _layer(self, S, rho):
+        """(S_i / max(|S_i|, δ_i), S_i² / max(|S_i|, δ_i)), δ_i = max(δ, ρ̂_i/s_i), 0/0 = 0."""
+        den = np.maximum(np.abs(S), np.maximum(self._delta, rho * self._inv_slope))
         safe = np.where(den > 0.0, den, 1.0)
         return np.where(den > 0.0, S / safe, 0.0), np.where(den > 0.0, S * S / safe, 0.0)
 
     def calc(self, t, z, meas, ref):
         sg, phi = self._signals(meas.q, meas.v, ref)
         rho = phi @ z.reshape(3, self.n)  # ρ̂_i = φᵀθ̂_i
-        unit, sq = self._layer(sg.S)
+        unit, sq = self._layer(sg.S, rho)
         tau = (
             -self._k1 * sg.e - self._k2 * sg.ed - (sg.ne * sg.ne) * (self._sig * sg.S) - rho * unit
         )
@@ -183,11 +203,11 @@ class BoundedForm(Controller):
 
     def lyapunov_bound(self, plant, t, q, v, z, ref, *, a=None, form=None):
         """The bound on V̇ derived above: case 3's V̇ (θ̃ = 0, σ term included) plus
-        Σ_i φᵀθ*_i(|S_i| − S_i²/max(|S_i|, δ)); valid while |Δ_i| ≤ φᵀθ*_i and θ̂ ≤ θ_max.
+        Σ_i φᵀθ*_i(|S_i| − S_i²/max(|S_i|, δ_i)); valid while |Δ_i| ≤ φᵀθ*_i and θ̂ ≤ θ_max.
         Arguments as :meth:`~thesis_ctl.controllers.base.Controller.lyapunov`."""
         self._lyapunov_form(form)
         sg, phi = self._signals(q, v, ref)
-        _, sq = self._layer(sg.S)
+        _, sq = self._layer(sg.S, phi @ z.reshape(3, self.n))
         rho_star = phi @ self.theta_star(plant).reshape(3, self.n)
         return _case3_rate(self, plant, q, sg) + float(rho_star @ (np.abs(sg.S) - sq))
 

@@ -12,7 +12,6 @@ from typing import Any
 import numpy as np
 from numpy.linalg import norm
 
-from thesis_ctl.controllers.adaptive import generic_pd
 from thesis_ctl.controllers.base import Controller, Gain
 from thesis_ctl.robot import Robot
 
@@ -85,8 +84,11 @@ class BoundedPrinted(Controller):
     Printed defaults (:data:`thesis_ctl.controllers.defaults.PRINTED_GAINS`): 2-DOF payload arm
     (Table IV, line 1964) λ₀ = 0.5, K1 = 75 I, K2 = 40 I, k_g = 12, σ_n = 5000 I; 2-DOF vertical
     arm (Table IX) K1 = diag[10, 5], K2 = diag[5, 1], σ_n = 9000, λ₀ = 0.5, k_g = 10⁴ (not
-    printed). Generic arms: ``generic_pd``'s
-    K1, K2, λ₀ = 0.5, σ = K₂, k_g = 1.
+    printed). Generic arms (:func:`thesis_ctl.tuning.design.bounded_printed_gains`, errata
+    G-bnd-1): K1, K2 = σ, λ₀ of :func:`~thesis_ctl.tuning.design.model_free_pd` (as ``bounded``:
+    W has no gravity column, so the PD part must hold g(q)) and the per-parameter
+    k_g,j = 1/(τ_a max_j (Wᵀ K2⁻¹ W)_jj) at a unit-scale reference. ``thesis-ctl gains`` reports
+    the premise it cannot meet on an arm with gravity (W θ* = model term: at rest W = 0).
     """
 
     id = "bounded_printed"
@@ -105,8 +107,9 @@ class BoundedPrinted(Controller):
 
     @classmethod
     def generic_gains(cls, robot: Robot) -> dict[str, Any]:
-        kp, kd = generic_pd(robot)
-        return {"lambda0": 0.5, "K1": kp, "K2": kd, "sigma": kd, "kg": 1.0}
+        from thesis_ctl.tuning.design import law_gains
+
+        return law_gains(cls.id, robot)  # tuning.design.bounded_printed_gains
 
     def _setup_parameterization(self, gains: dict[str, Any]) -> None:
         m_idx, c_idx = _columns(self.n)

@@ -122,7 +122,9 @@ class Compensator1(_Compensator):
     k_g = 15, σ = 9000 I; on the vertical arm (Table IX): K2 = diag[5, 1], σ = 9000, λ₀ = 0.5
     (Table III's; the column's "ε₀ = 0.045" is Whitcomb's, errata C6; λ₀₁ = 1.0 and
     k_g = 10⁴ not printed). Generic arms (:func:`thesis_ctl.tuning.design.law_gains`):
-    K2 = σ = 2ζωD, λ₀ = ω/4, λ₀₁ = 0.5, k_g = 1/(τ_a·max λ(YᵀK2⁻¹Y)).
+    K2 = σ = 2ζωD, λ₀ = 1 (4 × the bound λ₀ > ¼: the virtual reference's −λ₀M̂(θ̂)ė is a
+    damping through the estimate, and M̂(θ̂) overshoots M from θ̂(0) = 0; errata G-bnd-2),
+    λ₀₁ = 0.5, the per-parameter k_g,j = 1/(τ_a·max (YᵀK2⁻¹Y)_jj).
     """
 
     id = "compensator1"
@@ -219,8 +221,9 @@ class Compensator2(_Compensator):
     defaults on the 2-DOF payload arm (Table III): λ₀ = λ₀₁ = 0.5, K1 = 75 I, K2 = 40 I,
     k_g = 15, σ = 9000 I; on the vertical arm (Table IX): K1 = diag[10, 5], K2 = diag[5, 1],
     σ = 9000, λ₀ = λ₀₁ = 0.5 (Table III's, errata C6; k_g = 10⁴ not printed). Generic arms
-    (:func:`thesis_ctl.tuning.design.law_gains`): K1 = ω²D, K2 = σ = 2ζωD, λ₀ = λ₀₁ = 0.5,
-    k_g = 1/(τ_a·max λ(YᵀK2⁻¹Y)).
+    (:func:`thesis_ctl.tuning.design.law_gains`): K1 = ω²D + ωB, K2 = σ = 2ζωD,
+    λ₀ = λ₀₁ = 0.5, k_g,j = 1/(λ₀²·τ_a·max (YᵀK2⁻¹Y)_jj): the adaptation 3.24 acts through
+    λ₀S₂ = λ₀²ė + λ₀λe, so its fast rate is λ₀²k_g·YᵀK2⁻¹Y (errata G-bnd-2).
     """
 
     id = "compensator2"
@@ -240,7 +243,21 @@ class Compensator2(_Compensator):
     def generic_gains(cls, robot):
         from thesis_ctl.tuning.design import law_gains
 
-        return law_gains(cls.id, robot)  # K1 = ω²D, K2 = σ = 2ζωD, k_g from τ_a
+        return law_gains(cls.id, robot)  # K1 = ω²D + ωB, K2 = σ = 2ζωD, k_g = design/λ₀²
+
+    def _setup_parameterization(self, gains):
+        # the generic k_g is the design over λ₀²: retarget it to another parameterization as
+        # the design (AdaptiveController), then scale it back
+        from thesis_ctl.tuning.design import COMPENSATOR2_LAMBDA0
+
+        lam2 = COMPENSATOR2_LAMBDA0**2
+        kg = gains.get("kg")
+        scaled = isinstance(kg, np.ndarray) and kg.ndim == 1 and not self.robot.thesis_arm
+        if scaled:
+            gains["kg"] = kg * lam2
+        super()._setup_parameterization(gains)
+        if scaled:
+            gains["kg"] = np.asarray(gains["kg"]) / lam2
 
     def _signals(self, q, v, ref):
         r, rd, _ = ref

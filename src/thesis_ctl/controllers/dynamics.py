@@ -93,10 +93,10 @@ def dynamics_bounds(robot: Robot, *, n_samples: int = 300, seed: int = 0) -> np.
       Γ_i[k, j] = C(q, e_k)[i, j], so |[C(q, x) y]_i| ≤ C_M,i ‖x‖‖y‖),
     * G_M,i = max |g_i(q)|,
 
-    with ``n_samples`` configurations uniform in the limits (±π where unbounded) plus the
-    centre of the limits. These are lower estimates of the true suprema (the thesis arms'
-    dynamics depend on one or two angles, so there they are accurate). Cached per robot
-    parameters and gravity.
+    with ``n_samples`` configurations uniform in the limits (q_home ± π where unbounded or a
+    placeholder lower = upper, :func:`~thesis_ctl.tuning.bounds.joint_box`) plus the centre of
+    the limits. These are lower estimates of the true suprema (the thesis arms' dynamics depend
+    on one or two angles, so there they are accurate). Cached per robot parameters and gravity.
     """
     key = (
         robot.name,
@@ -108,10 +108,11 @@ def dynamics_bounds(robot: Robot, *, n_samples: int = 300, seed: int = 0) -> np.
     hit = _BOUNDS_CACHE.get(key)
     if hit is not None:
         return hit.copy()
+    from thesis_ctl.tuning.bounds import joint_box
+
     rng = np.random.default_rng(seed)
     n = robot.n
-    lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
-    hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
+    lo, hi = joint_box(robot)  # a placeholder limit lower = upper (double_pendulum): q_home ± π
     out = np.zeros((n, 3))
     eye = np.eye(n)
     samples = [0.5 * (lo + hi)] + [rng.uniform(lo, hi) for _ in range(n_samples)]

@@ -32,6 +32,8 @@ class DesignTargets:
     damping: float = 1.0
     observer_ratio: float = 5.0
     adaptation_time: float = 0.005
+    #: (rad) static error the PD part of a law without ĝ may leave (the bounded forms)
+    position_tolerance: float = 0.01
 
 
 DEFAULT_TARGETS = DesignTargets()

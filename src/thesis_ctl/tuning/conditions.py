@@ -9,10 +9,12 @@ sampled estimates (see :mod:`thesis_ctl.tuning.bounds`), so "holds" means "holds
 sampled box with the bounds' margin".
 
 Encoded: the positivity of Whitcomb's and the acceleration law's Lyapunov function (3.11, the
-premise of A1); A3's bounds of the bounded form; A4's uncertainty bound ρ ≥ ‖r̈ − ẋ₂‖ (through
-the φ coefficients), the printed 4.37a and its corrected form; A5's corrected a5.13. Other laws
-report none (``conditions`` returns an empty list and says so in the CLI): their appendix
-conditions involve quantities (α₁, r_m, ...) the thesis does not define from the model alone.
+premise of A1); A3's bounds and region of the bounded form (and, for its printed form, the
+premise W θ* = model term, which 5.15's W cannot meet on an arm with gravity); A4's
+uncertainty bound ρ ≥ ‖r̈ − ẋ₂‖ (through the φ coefficients), the printed 4.37a and its
+corrected form; A5's corrected a5.13. Other laws report none (``conditions`` returns an empty
+list and says so in the CLI): their appendix conditions involve quantities (α₁, r_m, ...) the
+thesis does not define from the model alone.
 """
 
 from __future__ import annotations
@@ -99,7 +101,61 @@ def _bounded(law: Controller, b: ArmBounds) -> list[Condition]:
                 strict=False,
             )
         )
-    return out
+    return out + _case3_region(law)
+
+
+def _case3_region(law: Controller) -> list[Condition]:
+    """A3's region (that of case 3, errata C10/C11): the quadratic part of V̇,
+    [S; e]ᵀ[[−A, ½λA], [½λA, −λK1]][S; e] with A = K2 − λM(q), is negative definite iff
+    A ≻ 0 and 4K1 − λA ≻ 0 (Schur complement); at λ = λ₀ (its largest value), over the home
+    posture, the box centre and 20 seeded samples."""
+    from thesis_ctl.tuning.bounds import sample_configurations
+
+    n = law.n
+    k1, k2 = _vec(law.gains["K1"], n), _vec(law.gains["K2"], n)
+    lam0 = float(law.gains["lambda0"])
+    qs = sample_configurations(law.robot, 20, 0)
+    k = np.sqrt(k2)
+    lam_a3 = 1.0 / max(float(np.linalg.eigvalsh(law.robot.M(q) / np.outer(k, k))[-1]) for q in qs)
+    schur = min(
+        float(np.linalg.eigvalsh(np.diag(4.0 * k1 - lam0 * k2) + lam0 * lam0 * law.robot.M(q))[0])
+        for q in qs
+    )
+    return [
+        _cond(
+            "A3 region: K2 − λ₀M ≻ 0",
+            "A3 (a3.1–a3.9), case 3's Q",
+            "1/max_q λmax(K2^-½ M(q) K2^-½) > λ₀",
+            lam_a3,
+            lam0,
+        ),
+        _cond(
+            "A3 region: 4K1 − λ₀(K2 − λ₀M) ≻ 0",
+            "A3 (a3.1–a3.9), case 3's Q",
+            "min_q λmin(4K1 − λ₀(K2 − λ₀M(q))) > 0",
+            schur,
+            0.0,
+        ),
+    ]
+
+
+def _bounded_printed(law: Controller, b: ArmBounds) -> list[Condition]:
+    """The premise of A3's V̇ (a3.8) for the literal law: the model term is W θ* for a
+    constant θ*. 5.15's W has no gravity column (at rest, q̇ = ṙ = r̈ = 0, W = 0 while the
+    model term is g(q)), so it fails on any arm with gravity, whatever the gains."""
+    out = [
+        _cond(
+            "W represents g (premise of a3.8)",
+            "3.39–3.40, 5.15; errata C11b",
+            "max_q min_θ ‖W θ − g(q)‖ at rest = max‖g‖ ≤ 0",
+            0.0,
+            b.g_max,
+            strict=False,
+            satisfiable=b.g_max == 0.0,
+            note="5.15 has no gravity column: no gains make W θ̂ hold g(q)",
+        )
+    ]
+    return out + _case3_region(law)
 
 
 def _observer_a4(law: Controller, b: ArmBounds) -> list[Condition]:
@@ -184,6 +240,7 @@ _TABLE = {
     "accel": _whitcomb,
     "accel_printed": _whitcomb,
     "bounded": _bounded,
+    "bounded_printed": _bounded_printed,
     "canudas_adaptive": _observer_a4,
     "observer_uncertainty": _observer_a4,
     "observer_tracking": _observer_a5,

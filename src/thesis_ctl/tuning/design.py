@@ -27,7 +27,12 @@ regressor columns almost frozen: G_jj spans 5·10⁻² … 6·10³ on xarm7, and
 reached 78 % tracking error after 1 s on the ideal plant (4.4 % with this Γ, whitcomb, dt 1 ms).
 Coupled columns make the fastest mode up to λ_max(diag(G)^-½ G diag(G)^-½)/τ_a (≤ p/τ_a; 6.6/τ_a
 on xarm7); :func:`~thesis_ctl.tuning.safe_dt` follows it. G_jj is floored at 10⁻³ max G_jj.
-compensator1 keeps the scalar design (with this Γ it diverges on z1 and xarm7).
+compensator1 kept the scalar design until the friction feedforward (errata G1): with this Γ it
+diverged on z1 and xarm7; it now uses it too, with λ₀ = 1 (errata G-bnd-2).
+
+**Model-free laws.** The bounded form and its printed form have no ĝ(q): their PD part holds
+the model term alone, so their K1 is sized from the arm's row bounds and a position tolerance
+(:func:`model_free_pd`, errata G-bnd-1), on the free inertia D_f (:func:`free_inertia`).
 """
 
 from __future__ import annotations
@@ -56,6 +61,10 @@ __all__ = [
 ]
 
 
+#: compensator2's generic λ₀ (its k_g is the design over λ₀², see :func:`law_gains`)
+COMPENSATOR2_LAMBDA0 = 0.5
+
+
 # ------------------------------------------------------------------------------ per law
 def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGETS) -> dict:
     """The generic gains of a law on ``robot`` (an arm the thesis prints none for).
@@ -68,8 +77,11 @@ def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGET
     * computed torque and [8]'s K1/K2 inside M̂[·]: K_p = ω², K_d = 2ζω (1/s², 1/s);
     * adaptation k_g / Γ⁻¹: :func:`adaptation_gain` with the law's K on S, one entry per
       parameter of the ``auto`` parameterization (another one: :func:`retarget_adaptation_gain`);
-    * the dimensionless cross-term weights stay as before (ε₀ = 0.1, λ₀ = λ₀₁ = 0.5;
-      compensator 1's virtual-reference λ₀ = ω/4, 5 1/s at ω = 20);
+    * the dimensionless cross-term weights stay as before (ε₀ = 0.1, λ₀ = λ₀₁ = 0.5);
+      compensator 1's virtual-reference λ₀ = 1 (4 × its bound ¼; errata G-bnd-2), and
+      compensator 2's k_g is the design over λ₀² (its 3.24 adapts along λ₀S₂);
+    * the bounded form and its printed form (no ĝ): :func:`bounded_gains`,
+      :func:`bounded_printed_gains` (errata G-bnd-1);
     * accel's K3 = 0.01 D (a light acceleration feedback, as the thesis's first setting);
     * the sliding-observer adaptive laws (A4, A5): σ11 = max‖M⁻¹g‖ (A4's ρ ≥ ‖r̈ − ẋ₂‖ for the
       free-fall part of ẋ₂: from θ̂(0) = 0 the arm first falls, and a smaller ρ loses the
@@ -80,7 +92,6 @@ def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGET
     """
     kp, kd = pd_gains(robot, targets)
     w, z = targets.bandwidth, targets.damping
-    lam = 0.25 * w
     kg = adaptation_gain(robot, kd, targets)
     d = design_inertia(robot)
     if law_id == "pd_gravity":
@@ -94,13 +105,27 @@ def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGET
     if law_id in ("accel", "accel_printed"):
         return {"K1": kp, "K2": kd, "K3": 0.01 * d, "eps0": 0.1, "kg": kg}
     if law_id == "compensator1":
-        kg1 = adaptation_gain(robot, kd, targets, per_parameter=False)
-        return {"lambda0": lam, "lambda01": 0.5, "K2": kd, "sigma": kd, "kg": kg1}
-    if law_id in ("compensator2", "compensator3"):
-        out = {"lambda0": 0.5, "K1": kp, "K2": kd, "sigma": kd, "kg": kg}
-        if law_id == "compensator2":
-            out["lambda01"] = 0.5
-        return out
+        # λ₀ = 1 = 4 × case 1's bound λ₀ > ¼ (errata C8), not ω/4: the virtual reference puts
+        # −λ₀M̂(θ̂)ė in τ, and from θ̂(0) = 0 M̂(θ̂) overshoots M (errata G-bnd-2)
+        return {"lambda0": 1.0, "lambda01": 0.5, "K2": kd, "sigma": kd, "kg": kg}
+    if law_id == "compensator2":
+        # θ̂' = −λ₀k_g WᵀS₂ with S₂ = λ₀ė + λe: for the fast part the adaptation gain on ė is
+        # λ₀²k_g, so k_g = Γ/λ₀² gives each parameter's mode 1/τ_a (errata G-bnd-2)
+        lam0 = COMPENSATOR2_LAMBDA0
+        return {
+            "lambda0": lam0,
+            "lambda01": 0.5,
+            "K1": kp,
+            "K2": kd,
+            "sigma": kd,
+            "kg": kg / lam0**2,
+        }
+    if law_id == "compensator3":
+        return {"lambda0": 0.5, "K1": kp, "K2": kd, "sigma": kd, "kg": kg}
+    if law_id == "bounded":
+        return bounded_gains(robot, targets)
+    if law_id == "bounded_printed":
+        return bounded_printed_gains(robot, targets)
     if law_id in ("observer_uncertainty", "observer_tracking"):
         b = arm_bounds(robot)
         out = {
@@ -151,3 +176,127 @@ def observer_k2(robot: Robot, rate: float = 300.0) -> np.ndarray:
     d = np.asarray(kd, dtype=float) / 20.0  # generic_pd's (floored) diagonal of M
     kappa = float(np.max(np.linalg.eigvals(np.linalg.solve(M, np.diag(d))).real))
     return min(20.0, rate / kappa) * d
+
+
+def free_inertia(robot: Robot) -> np.ndarray:
+    """D_f,i = 1 / (M(q_home)⁻¹)_ii, floored at 10⁻³ of its largest entry (n,): the inertia
+    joint i meets when the other joints are free (its effective inertia; ≤ M_ii).
+
+    A diagonal gain K = k·D_f has eig(M⁻¹K) = k·eig(M⁻¹D_f), and D_f^½ M⁻¹ D_f^½ has a unit
+    diagonal at q_home (where the floor is not active), so its largest eigenvalue is at most n
+    there. With D = diag M it is not bounded: (M⁻¹)_ii can exceed 1/M_ii by orders of magnitude
+    on a light, coupled wrist (λmax(M⁻¹ diag M) reaches 33 on xarm7 over the box).
+    """
+    d = 1.0 / np.diag(np.linalg.inv(arm_bounds(robot).m_home))
+    return np.maximum(d, 1e-3 * max(float(d.max()), 1e-9))
+
+
+def model_free_pd(
+    robot: Robot, targets: DesignTargets = DEFAULT_TARGETS
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """(K1, K2, λ₀) of a law without a gravity model (the bounded form and its printed form,
+    errata G-bnd-1): the PD part alone must hold what the law does not model.
+
+    * design inertia D_f = :func:`free_inertia`; K2 = 2ζω D_f (the damping of every PD-type
+      law, on D_f);
+    * K1_i = ω_i² D_f,i + ω_i B_i, ω_i = max(ω, √(ρ̄_i / (D_f,i ε_i))), ρ̄_i = M_M,i + C_M,i +
+      G_M,i the row bound of Δ = M r̈ + C(q, ·)ṙ + g at a unit-scale reference (‖r̈‖ = 1,
+      ‖q̇ − λe‖‖ṙ‖ = 1; :func:`~thesis_ctl.controllers.dynamics.dynamics_bounds`): the static
+      error of the PD part, |e_i| ≤ |Δ_i|/K1_i, is at most ε_i = ``position_tolerance`` ·
+      min(1, h_i / 1 rad), h_i the travel from q_home to the nearer limit
+      (:func:`~thesis_ctl.tuning.bounds.joint_box`). Only K1 is raised: the fastest mode,
+      λmax(M⁻¹K2), stays that of the base damping (a stiff K1 with the base K2 leaves the
+      joint's slow pole at K1/K2, below it);
+    * λ₀ = min(½ λ_A3, ω/2), λ_A3 = :func:`a3_lambda_limit` (A3's region is case 3's:
+      K2 − λM(q) ≻ 0, errata C10).
+    """
+    from thesis_ctl.controllers.dynamics import dynamics_bounds
+    from thesis_ctl.tuning.bounds import joint_box
+
+    w, z = targets.bandwidth, targets.damping
+    d = free_inertia(robot)
+    rows = dynamics_bounds(robot)
+    lo, hi = joint_box(robot)
+    q_home = np.asarray(robot.q_home, dtype=float)
+    h = np.minimum(np.minimum(q_home - lo, hi - q_home), 1.0)
+    eps = targets.position_tolerance * np.where(h > 0.0, h, 1.0)
+    wi = np.maximum(w, np.sqrt(rows.sum(axis=1) / (d * eps)))
+    k1 = wi * wi * d + wi * np.maximum(robot.damping, 0.0)
+    k2 = 2.0 * z * w * d
+    lam0 = min(0.5 * a3_lambda_limit(robot, k2), 0.5 * w)
+    return k1, k2, lam0
+
+
+def bounded_gains(robot: Robot, targets: DesignTargets = DEFAULT_TARGETS) -> dict:
+    """The generic gains of the bounded form (``bounded``, section 3.2.3, A3; errata G-bnd-1).
+
+    The law is model-free: it has no ĝ(q), only the adaptive bounds ρ̂_i = φᵀθ̂_i along
+    sat(S_i/δ_i). With :func:`model_free_pd`'s K1, K2, λ₀ (σ = K2):
+
+    * the limits θ_max = 2 (M_M, C_M, G_M)_i, twice the sampled row bounds (errata C11);
+    * the layer: δ = 0 and the slope cap s = K2 (``layer_slope``), i.e. δ_i = ρ̂_i/s_i: inside
+      the layer the bound term is −s_i S_i whatever ρ̂_i, so it adds at most K2 to the loop's
+      damping (the previous fixed δ = 0.05 made the slope ρ̂_i/δ: a fastest mode of 4.7·10⁴ 1/s
+      on xarm7, a 2.7·10⁻⁵ s step);
+    * k_g of bound j of joint i = K2_i / (τ_a · max φ_j²), φ = [‖r̈‖, ‖q̇ − λe‖‖ṙ‖, 1] at
+      unit-scale (ṙ, r̈): :func:`adaptation_gain`'s per-parameter design, G = YᵀK2⁻¹Y, for the
+      bounds' regressor (row i of ρ̂ has φ in the columns of joint i).
+    """
+    from thesis_ctl.controllers.dynamics import dynamics_bounds
+
+    k1, k2, lam0 = model_free_pd(robot, targets)
+    rows = dynamics_bounds(robot)
+    rng = np.random.default_rng(1)
+    phi2 = np.ones(3)
+    for _ in range(40):
+        vr, ar = rng.uniform(-1.0, 1.0, (2, robot.n))
+        phi2 = np.maximum(phi2, np.array([ar @ ar, (vr @ vr) ** 2, 1.0]))
+    kg = (k2[None, :] / (targets.adaptation_time * phi2[:, None])).reshape(-1)
+    return {
+        "lambda0": lam0,
+        "K1": k1,
+        "K2": k2,
+        "sigma": k2,
+        "kg": kg,
+        "M_M": 2.0 * rows[:, 0],
+        "C_M": 2.0 * rows[:, 1],
+        "G_M": 2.0 * rows[:, 2],
+        "boundary_layer": 0.0,
+        "layer_slope": k2,
+    }
+
+
+def bounded_printed_gains(robot: Robot, targets: DesignTargets = DEFAULT_TARGETS) -> dict:
+    """The generic gains of the bounded form as printed (``bounded_printed``, errata C11b,
+    G-bnd-1): :func:`model_free_pd`'s K1, K2, λ₀ (its W of 5.15 has no gravity column: the
+    PD part holds g), σ = K2, and the per-parameter k_g,j = 1/(τ_a · max G_jj),
+    G = Wᵀ K2⁻¹ W with 5.15's W (:func:`~thesis_ctl.controllers.bounded_printed.
+    printed_regressor`) at unit-scale (ṙ, r̈, ‖q̇ − λe‖), G_jj floored at 10⁻³ max G_jj (as
+    :func:`adaptation_gain`)."""
+    from thesis_ctl.controllers.bounded_printed import printed_regressor
+
+    k1, k2, lam0 = model_free_pd(robot, targets)
+    rng = np.random.default_rng(1)
+    g = None
+    for _ in range(40):
+        vr, ar = rng.uniform(-1.0, 1.0, (2, robot.n))
+        W = printed_regressor(vr, ar, float(np.linalg.norm(vr)))
+        gj = np.sum(W * W / k2[:, None], axis=0)
+        g = gj if g is None else np.maximum(g, gj)
+    assert g is not None
+    g = np.maximum(g, 1e-3 * float(g.max()))
+    kg = 1.0 / (targets.adaptation_time * g)
+    return {"lambda0": lam0, "K1": k1, "K2": k2, "sigma": k2, "kg": kg}
+
+
+def a3_lambda_limit(robot: Robot, k2: np.ndarray, n_samples: int = 20) -> float:
+    """The largest λ with K2 − λM(q) ≻ 0 at the sampled configurations (home, centre and
+    ``n_samples`` seeded samples): 1 / max_q λmax(K2^-½ M(q) K2^-½)."""
+    from thesis_ctl.tuning.bounds import sample_configurations
+
+    k = np.sqrt(np.asarray(k2, dtype=float))
+    worst = max(
+        float(np.linalg.eigvalsh(robot.M(q) / np.outer(k, k))[-1])
+        for q in sample_configurations(robot, n_samples, 0)
+    )
+    return 1.0 / worst
