@@ -32,6 +32,11 @@ from pathlib import Path
 from thesis_ctl.experiments import RunSpec, run_one
 
 EXEMPT = {"accel_printed"}
+#: law → the sufficient condition of its own appendix that no gains can satisfy (issue 11's
+#: only other exemption). A cell of such a law that misses the target is exempt only where
+#: :func:`thesis_ctl.tuning.report.gains_report` (``thesis-ctl gains``) reports exactly this
+#: condition failing and unsatisfiable on that arm; the table marks it ``exempt``.
+UNSATISFIABLE = {"bounded_printed": "W represents g (premise of a3.8)"}
 LIMIT_PCT = {"pd_gravity": 30.0}
 DEFAULT_LIMIT = 10.0
 BEGIN, END = "<!-- arm-matrix:begin -->", "<!-- arm-matrix:end -->"
@@ -141,6 +146,22 @@ def _load_cells(path: Path | None) -> dict[str, dict]:
     return out
 
 
+def unsatisfiable_on(arm: str, law: str) -> str | None:
+    """The numbers of :data:`UNSATISFIABLE`'s condition of ``law`` on ``arm`` if ``gains``
+    reports it failing and unsatisfiable there, else None."""
+    name = UNSATISFIABLE.get(law)
+    if name is None:
+        return None
+    from thesis_ctl.controllers import make
+    from thesis_ctl.experiments import cached_robot
+    from thesis_ctl.tuning.report import gains_report
+
+    for c in gains_report(make(law, cached_robot(arm).copy()))["conditions"]:
+        if c["name"] == name and not c["holds"] and not c["satisfiable"]:
+            return f"{name}: {c['inequality']}: {c['lhs']:.4g} vs {c['rhs']:.4g}"
+    return None
+
+
 def verdict(law: str, status: str, worst: float | None) -> bool:
     if law in EXEMPT:
         return True
@@ -223,6 +244,7 @@ def main(argv: list[str] | None = None) -> int:
     cells: dict[tuple[str, str], list[str]] = {}
     passed = total = 0
     fails: list[str] = []
+    exempt: list[str] = []
     for o in outcomes:
         s = o.spec
         worst = None
@@ -237,6 +259,12 @@ def main(argv: list[str] | None = None) -> int:
         else:
             txt = "ERR"
         ok = verdict(s.law, o.status, worst)
+        if not ok and s.law in UNSATISFIABLE:
+            why = unsatisfiable_on(s.robot, s.law)
+            if why is not None:
+                ok = True
+                txt += " exempt"
+                exempt.append(f"{s.key}: {txt} ({why})")
         total += 1
         passed += ok
         if not ok:
@@ -263,6 +291,11 @@ def main(argv: list[str] | None = None) -> int:
             else ""
         )
     )
+    if exempt:
+        summary += (
+            f" {len(exempt)} run(s) exempt (they miss, and `thesis-ctl gains` shows the law's "
+            "own sufficient condition unsatisfiable on that arm): " + "; ".join(exempt) + "."
+        )
     table = "\n".join([f"`{cmd.strip()}`", "", summary, "", *lines])
     print(table)
     if fails:

@@ -64,3 +64,21 @@ def test_cell_meets_target(law, arm):
     if law not in mod.EXEMPT:
         assert out.status == "ok", detail
     assert mod.verdict(law, out.status, worst), detail
+
+
+def test_the_unsatisfiable_exemption_needs_gains_to_show_it():
+    """bounded_printed's 5.15 W has no gravity column: on an arm with gravity `gains` reports
+    "W represents g" failing for any gains, with max‖g‖ as its right side; a planar arm
+    without gravity along its joints (asr_twodof) gets no exemption."""
+    import numpy as np
+
+    from thesis_ctl.loading import load_robot
+
+    mod = _script()
+    why = mod.unsatisfiable_on("ur5", "bounded_printed")
+    assert why is not None and why.startswith("W represents g")
+    ur5 = load_robot("ur5")
+    g_home = float(np.linalg.norm(ur5.g(ur5.q_home)))
+    assert g_home > 0 and float(why.rsplit(" vs ", 1)[1]) >= g_home  # ≥ ‖g‖ at one posture
+    assert mod.unsatisfiable_on("asr_twodof", "bounded_printed") is None
+    assert mod.unsatisfiable_on("ur5", "bounded") is None  # only the listed law
