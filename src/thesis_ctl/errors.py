@@ -61,6 +61,12 @@ class ModelError(ThesisCtlError, ValueError):
             where.append(element)
         super().__init__(f"{': '.join(where)}: {message}" if where else message)
 
+    def __reduce__(self):  # picklable (a process pool sends it back from a worker)
+        return (
+            _rebuild,
+            (type(self), (self.reason,), {"source": self.source, "element": self.element}),
+        )
+
 
 class ConfigError(ThesisCtlError, ValueError):
     """A run or command is configured wrongly (duration, step size, method, output folder...)."""
@@ -72,7 +78,11 @@ class GainError(ThesisCtlError, ValueError):
     def __init__(self, law: str, gain: str, message: str):
         self.law = law
         self.gain = gain
+        self.reason = message
         super().__init__(f"{law}: gain {gain!r}: {message}")
+
+    def __reduce__(self):
+        return (_rebuild, (type(self), (self.law, self.gain, self.reason), {}))
 
 
 class TrajectoryError(ThesisCtlError, ValueError):
@@ -94,6 +104,9 @@ class UnknownNameError(ThesisCtlError, KeyError):
 
     def __str__(self) -> str:  # KeyError would otherwise quote the message
         return self.message
+
+    def __reduce__(self):
+        return (_rebuild_unknown, (type(self), self.kind, self.name, self.message))
 
 
 class SimulationDiverged(ThesisCtlError, RuntimeError):
@@ -117,3 +130,18 @@ class SimulationDiverged(ThesisCtlError, RuntimeError):
         self.cause = cause
         self.result = result
         super().__init__(f"simulation diverged at t = {self.t:.6g} s: {cause}")
+
+    def __reduce__(self):
+        return (_rebuild, (type(self), (self.t, self.state, self.cause, self.result), {}))
+
+
+def _rebuild(cls, args, kwargs):
+    """Unpickle an exception whose constructor takes other arguments than its message."""
+    return cls(*args, **kwargs)
+
+
+def _rebuild_unknown(cls, kind, name, message):
+    err = cls.__new__(cls)
+    Exception.__init__(err, message)
+    err.kind, err.name, err.message = kind, name, message
+    return err
