@@ -23,18 +23,12 @@ DURATION = 0.2
 
 #: (law, arm) → why it misses the target today (measured with this file's DURATION).
 KNOWN_FAILURES: dict[tuple[str, str], str] = {
-    ("canudas_adaptive", "ur5"): "slow adaptation from θ̂(0) = 0: 32 % after 0.2 s",
     ("compensator1", "ur5"): "scalar k_g (the per-parameter one diverges on z1): 18 % after 0.2 s",
     ("bounded", "ur5"): "slow bound adaptation: 33 % after 0.2 s (25 % after 1 s)",
     ("bounded_printed", "ur5"): "33 % after 0.2 s (30 % after 1 s)",
-    ("observer_uncertainty", "ur5"): "32 % after 0.2 s (15 % after 1 s)",
-    ("observer_tracking", "ur5"): "32 % after 0.2 s (15 % after 1 s)",
     ("compensator1", "z1"): "URDF friction, scalar k_g: 36 % after 0.2 s",
-    ("canudas_adaptive", "z1"): "17 % after 0.2 s",
     ("bounded", "z1"): "46 % after 0.2 s",
     ("bounded_printed", "z1"): "37 % after 0.2 s",
-    ("observer_uncertainty", "z1"): "A4's σ12 ≥ 1/λmin(M) fails: 17 % after 0.2 s",
-    ("observer_tracking", "z1"): "A4's σ12 ≥ 1/λmin(M) fails: 17 % after 0.2 s",
 }
 
 

@@ -236,3 +236,34 @@ def test_the_probe_halves_a_sgn_laws_step_until_the_model_tracks():
     assert worst(2 * dt) > step_mod.PROBE_TOLERANCE
     # and safe_dt is that step, rounded down to two digits
     assert safe_dt(law) <= dt and safe_dt(law) > 0.9 * dt
+def test_velocity_loop_rate_is_the_generalised_eigenvalue_of_k2_and_m(ur5):
+    """κ = max_q λmax(M⁻¹K2) + Λ (design.velocity_loop_rate) against SciPy's symmetric-definite
+    pencil K2 x = λ M x (Cholesky of M, an independent routine) at the same samples."""
+    from scipy.linalg import eigh
+
+    from thesis_ctl.tuning.design import pd_gains, velocity_loop_rate
+
+    _, kd = pd_gains(ur5)
+    kappa = velocity_loop_rate(ur5, kd, 10.0, n_samples=12)
+    qs = sample_configurations(ur5, 12, 0)
+    ref = max(eigh(np.diag(kd), ur5.M(q), eigvals_only=True)[-1] for q in qs)
+    assert kappa == pytest.approx(ref + 10.0, rel=1e-9)
+
+
+def test_sliding_observer_gains_follow_the_targets_and_set_the_fastest_mode(ur5):
+    """K2 = 2ζωD, Λ = ω/(2ζ), w = Λ1/(rκ); the closed loop's fastest linearised mode (finite
+    differences of law + model, safe_dt's Jacobian) is then the boundary layer's Λ1/w — the
+    observer is the fastest loop, and the step follows it (no spurious relay mode √(ρ/h))."""
+    from thesis_ctl.tuning.adaptation import DEFAULT_TARGETS as T
+    from thesis_ctl.tuning.adaptation import design_inertia
+    from thesis_ctl.tuning.design import velocity_loop_rate
+
+    law = make("observer_uncertainty", ur5)
+    g = law.gains
+    d = design_inertia(ur5)
+    np.testing.assert_allclose(_diag(g["K2"]), 2 * T.damping * T.bandwidth * d, rtol=1e-12)
+    np.testing.assert_allclose(_diag(g["Lam"]), T.bandwidth / (2 * T.damping), rtol=1e-12)
+    kappa = velocity_loop_rate(ur5, _diag(g["K2"]), T.bandwidth / (2 * T.damping))
+    lam1 = float(_diag(g["Lam1"]).max())
+    assert g["boundary_layer"] == pytest.approx(lam1 / (T.observer_ratio * kappa), rel=1e-12)
+    assert fastest_mode(law) == pytest.approx(lam1 / g["boundary_layer"], rel=0.05)

@@ -11,6 +11,9 @@ takes a unit vector, which still jumps (by φ) where Λ1s passes through 0
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 import numpy as np
 import pinocchio as pin
 
@@ -73,6 +76,7 @@ class AdaptiveSlidingObserver(AdaptiveController):
     recommended_dt = 2.5e-4
     feedforward = False  # r̈ in the x̂2 equation (4.14b)
     tracking_term = False  # −Γe e in the x̂2 equation (4.38b)
+    _relay = True  # v in the x̂2 equation (off only inside :meth:`without_relay`)
 
     common_gains = {
         "K2": Gain("diag", doc="K_2 (K_D of [10]) on S'"),
@@ -90,6 +94,12 @@ class AdaptiveSlidingObserver(AdaptiveController):
         """Never: even with ``boundary_layer`` > 0 the robustifying term v = −φ Λ1 S/‖Λ1 S‖
         (a unit vector) jumps across Λ1 S = 0, so ``solve_ivp`` must not integrate these laws."""
         return False
+
+    def _setup_parameterization(self, gains):
+        super()._setup_parameterization(gains)
+        from thesis_ctl.tuning.adaptation import retarget_adaptation_gain
+
+        retarget_adaptation_gain(self.robot, gains, self.param, key="Gamma_inv")
 
     def setup(self):
         g = self.gains
@@ -121,6 +131,22 @@ class AdaptiveSlidingObserver(AdaptiveController):
         """Bound on the unknown acceleration term of the x̃2 dynamics."""
         raise NotImplementedError
 
+    @contextmanager
+    def without_relay(self) -> Iterator[None]:
+        """Within the block, v = 0: the law without its unit-vector relay.
+
+        For :func:`thesis_ctl.tuning.safe_dt`'s linearisation only. v = −φ u(Λ1 s) has no
+        derivative on its switching surface Λ1 s = 0, where the loop is linearised: central
+        differences of step h give it a slope φ/h, hence a spurious mode √(φ/h) (8·10³ 1/s on
+        ur5 with h = 10⁻⁶, whatever the gains); the relay's discrete behaviour (chatter of
+        ≈ φ·dt in x̂2) is what safe_dt's probe run checks.
+        """
+        self._relay = False
+        try:
+            yield
+        finally:
+            self._relay = True
+
     def calc(self, t, z, meas, ref):
         r, rd, rdd = ref
         q = meas.q
@@ -147,7 +173,10 @@ class AdaptiveSlidingObserver(AdaptiveController):
             - self._k2 * S_eq
         )
         nl = norm(l1s)
-        v = (-self.phi(x2h, tau, ref) / nl) * l1s if nl > 0.0 else 0.0 * l1s
+        if nl > 0.0 and self._relay:
+            v = (-self.phi(x2h, tau, ref) / nl) * l1s
+        else:
+            v = 0.0 * l1s
         x1h_dot = x2h - self._g1 * x1t - l1s
         x2h_dot = -self._g2 * x1t - self._l2 * s - WtS + v
         if self.feedforward:
@@ -175,6 +204,12 @@ class CanudasAdaptive(AdaptiveSlidingObserver):
     Measures q only. Printed settings (section 5.5, shared with the proposed law of Table V):
     Λ1 = Λ2 = diag[0.1, 0.1], Γ1 = diag[0.001, 0.001], Γ2 = diag[10, 10], K2 = diag[200, 200],
     Γ⁻¹ = 17 I, Λ = diag[10, 1], σ = (1, 8, 8).
+
+    Elsewhere (:func:`thesis_ctl.tuning.design.law_gains`): K2, Λ, Γ⁻¹, Λ1 = Λ2 = 1 and the
+    boundary layer as :class:`~thesis_ctl.controllers.proposed_observers.ObserverUncertainty`
+    (:func:`~thesis_ctl.tuning.design.sliding_observer_gains`), Γ1 = 0.001, Γ2 = 0 (C4),
+    σ0 = 1, σ1 = max‖M⁻¹g‖ (errata F1) and σ2 = 0.02 (the σ12 of 4.2.1: σ2 = 8 makes the
+    relay ρ ≈ 8‖τ‖, which diverged on ur5 at 0.69 s; errata G-obs-1).
     """
 
     id = "canudas_adaptive"
@@ -191,7 +226,7 @@ class CanudasAdaptive(AdaptiveSlidingObserver):
     def generic_gains(cls, robot):
         from thesis_ctl.tuning.design import law_gains
 
-        return law_gains(cls.id, robot)  # σ1 = max‖M⁻¹g‖, Λ1 = Λ2 = 1 (thesis_ctl.tuning)
+        return law_gains(cls.id, robot)  # sliding_observer_gains, σ1 = max‖M⁻¹g‖ (tuning)
 
     def phi(self, x2_hat, tau, ref):
         g = self.gains

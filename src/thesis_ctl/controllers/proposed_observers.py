@@ -150,14 +150,20 @@ class ObserverUncertainty(AdaptiveSlidingObserver):
     or sat chatters like sgn. The analysis is local to the sliding patch: off it,
     −Wᵀ(x̃2 − Λ1 s) ≈ +K2 x̃2 is positive feedback, and the observer diverges.
 
-    Elsewhere (:func:`thesis_ctl.tuning.design.law_gains`): K2 = c·diag(M) (the K_D of
-    :func:`~thesis_ctl.controllers.adaptive.generic_pd`, c = 20, lowered until
-    λmax(M⁻¹K2) ≤ 300 s⁻¹ at mid-range), Λ = 5, Λ1 = Λ2 = 1, Γ1 = 0.001, Γ2 = 10, Γ⁻¹ = 1,
+    Elsewhere (:func:`thesis_ctl.tuning.design.sliding_observer_gains`, from ω, ζ, τ_a and the
+    observer ratio r of ``DesignTargets`` and D = diag M(q_home)): on the patch x̂2 ≈ q̇ and at
+    θ̂ = θ* the loop is M ë + K2 ė + K2Λe ≈ 0, so K2 = 2ζωD and Λ = ω/(2ζ) give the PD family's
+    poles (−ω where M ≈ D); Γ⁻¹ = k_g, one entry per parameter (:func:`adaptation_gain` with
+    K = K2, each parameter's mode at 1/τ_a); Λ1 = Λ2 = 1; the boundary layer w = Λ1/(r κ), with
+    κ = max_q λ(M⁻¹K2) + Λ the rate at which τ (through −K2 x̂2 − M̂Λx̂2) answers an observation
+    error x̃2 — the low-pass Λ1 sat(x̃1/w) of x̃2 must be faster than that loop (at w = 10⁻³,
+    β = 10³ 1/s < κ ≈ 1.3·10³ on xarm7 and z1, the laws diverged); Γ1 = 0.001, Γ2 = 10,
     σ01 = 0, σ11 = max‖M⁻¹g‖ over the sampled joint box (A4's ρ ≥ ‖r̈ − ẋ2‖ for the free-fall
-    part, errata F1), σ12 = 0.02 and boundary_layer = 10⁻³. With them the laws run from
-    θ̂(0) = 0 on ur5 and the Panda at the step :func:`thesis_ctl.tuning.safe_dt` gives
-    (~1.5·10⁻⁴ s); A4's σ12 ≥ 1/λmin(M) still fails (``thesis-ctl gains`` shows it), and on arms
-    with a very light last joint (xarm7, z1) the observer still diverges (docs/arms.md).
+    part, errata F1), σ12 = 0.02. From θ̂(0) = 0 the worst-joint error is 0.3 % on ur5 after
+    1 s at the :func:`thesis_ctl.tuning.safe_dt` step 4.3·10⁻⁴ s (15 % with the previous
+    K2 = c·diag M, Λ = 5, Γ⁻¹ = 1: the arm sagged while θ̂ adapted; errata G-obs-1). A4's
+    σ12 ≥ 1/λmin(M) still fails (``thesis-ctl gains`` shows it): along the runs the sliding
+    patch is kept (|x̃2| ≤ 6·10⁻³ against Λ1 = 1 on ur5), which is what a4.8 needs.
 
     Parameters
     ----------
@@ -188,7 +194,7 @@ class ObserverUncertainty(AdaptiveSlidingObserver):
     def generic_gains(cls, robot):
         from thesis_ctl.tuning.design import law_gains
 
-        return law_gains(cls.id, robot)  # σ11 = max‖M⁻¹g‖ (A4), Λ1 = Λ2 = 1, K2 as below
+        return law_gains(cls.id, robot)  # sliding_observer_gains + σ11 = max‖M⁻¹g‖ (A4)
 
     def phi(self, x2_hat, tau, ref) -> float:
         """ρ = φ(ṙ, τ) + ‖r̈‖ = σ01‖ṙ‖² + σ11 + σ12‖τ‖ + ‖r̈‖ (4.21c, 4.28, 4.41)."""
@@ -239,8 +245,9 @@ class ObserverTracking(ObserverUncertainty):
     Printed defaults on ``thesis_2dof_vertical`` (section 5.6, Table VI): as Table V with
     Γe = Γ2 = diag[10, 10], K2 = diag[280, 280], Γ⁻¹ = 17 I8 — eight parameters: with
     ``parameterization="auto"`` on that arm the thesis regressor loses its J column
-    (:class:`SubsetParameterization`). Elsewhere as :class:`ObserverUncertainty` with
-    Γeᵢᵢ = min(10, √(4.75 K2ᵢᵢ)), which meets the a5.13 condition with a margin of 4 (μ = 1).
+    (:class:`SubsetParameterization`). Elsewhere as :class:`ObserverUncertainty` (K2 = 2ζωD,
+    Λ = ω/(2ζ), Γ⁻¹ = k_g, w = Λ1/(rκ)) with Γeᵢᵢ = min(10, √(4.75 K2ᵢᵢ)), which meets the
+    a5.13 condition with a margin of 4 (μ = 1, λ = ω/(2ζ) = 10).
     """
 
     id = "observer_tracking"

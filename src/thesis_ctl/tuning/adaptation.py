@@ -129,14 +129,17 @@ def adaptation_gain(
     return 1.0 / (targets.adaptation_time * g)
 
 
-def retarget_adaptation_gain(robot: Robot, gains: dict, param: Parameterization) -> None:
-    """If ``gains["kg"]`` is this arm's generic (``"auto"``) k_g and the law runs another
+def retarget_adaptation_gain(
+    robot: Robot, gains: dict, param: Parameterization, key: str = "kg"
+) -> None:
+    """If ``gains[key]`` is this arm's generic (``"auto"``) k_g and the law runs another
     parameterization (another p), replace it by the one designed for ``param`` (in place).
 
     Called by the adaptive laws once their parameterization is known; a k_g the user gave, or
-    a printed one, is left alone.
+    a printed one, is left alone. ``key``: the gain's name (``"Gamma_inv"`` for the
+    sliding-observer laws, whose Γ⁻¹ is designed with K = K2 = 2ζωD as well).
     """
-    kg = gains.get("kg")
+    kg = gains.get(key)
     if not isinstance(kg, np.ndarray) or kg.ndim != 1 or kg.shape[0] == param.p:
         return
     if robot.thesis_arm:
@@ -144,5 +147,5 @@ def retarget_adaptation_gain(robot: Robot, gains: dict, param: Parameterization)
     kd = pd_gains(robot)[1]
     for per in (True, False):
         if np.array_equal(kg, adaptation_gain(robot, kd, per_parameter=per)):
-            gains["kg"] = adaptation_gain(robot, kd, parameterization=param, per_parameter=per)
+            gains[key] = adaptation_gain(robot, kd, parameterization=param, per_parameter=per)
             return

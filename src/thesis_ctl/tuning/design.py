@@ -4,7 +4,9 @@ One place for the formulas every law's ``generic_gains`` calls. The targets a co
 thinks in (:class:`DesignTargets`):
 
 * ``bandwidth`` ω (rad/s) of the position loop and its ``damping`` ratio ζ;
-* ``observer_ratio``: how much faster than ω the observer converges;
+* ``observer_ratio``: how much faster than ω the observer converges (the sliding-observer
+  adaptive laws: than the rate κ at which their torque answers a velocity observation error,
+  :func:`sliding_observer_gains`);
 * ``adaptation_time`` τ_a (s): the time constant of the fastest adaptation mode.
 
 **Design inertia.** The PD-type laws multiply their gains by nothing: the closed loop is
@@ -71,12 +73,14 @@ def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGET
     * the dimensionless cross-term weights stay as before (ε₀ = 0.1, λ₀ = λ₀₁ = 0.5;
       compensator 1's virtual-reference λ₀ = ω/4, 5 1/s at ω = 20);
     * accel's K3 = 0.01 D (a light acceleration feedback, as the thesis's first setting);
-    * the sliding-observer adaptive laws (A4, A5): σ11 = max‖M⁻¹g‖ (A4's ρ ≥ ‖r̈ − ẋ₂‖ for the
-      free-fall part of ẋ₂: from θ̂(0) = 0 the arm first falls, and a smaller ρ loses the
-      sliding patch), a patch Λ1 = Λ2 = 1 (μ = Λ2Λ1⁻¹ = 1) and a boundary layer 10⁻³ (λ1/w =
-      10³ 1/s, inside a 1 ms RK4 step); K2 = c·diag M limited to 300 1/s as before; Γe of
+    * the sliding-observer adaptive laws (A4, A5, and [10]'s): :func:`sliding_observer_gains`
+      — K2 = 2ζωD, Λ = ω/(2ζ) (the PD family's loop on the patch), Γ⁻¹ = k_g designed with K2,
+      Λ1 = Λ2 = 1 (μ = Λ2Λ1⁻¹ = 1), boundary layer w = Λ1/(r κ) (the observer r =
+      ``observer_ratio`` times faster than the torque's answer κ to an x̃2); σ11 = max‖M⁻¹g‖
+      (A4's ρ ≥ ‖r̈ − ẋ₂‖ for the free-fall part of ẋ₂, errata F1), σ12 = 0.02, σ01 = 0; Γe of
       observer_tracking = min(10, √(4.75 K2)) (a5.13 with margin 4); [10]'s law
-      (canudas_adaptive) likewise σ1 = max‖M⁻¹g‖, Λ1 = Λ2 = 1, Γ⁻¹ = 1, boundary layer 10⁻³.
+      (canudas_adaptive) σ1 = max‖M⁻¹g‖, σ0 = 1 and σ2 = σ12 = 0.02 (its σ2 = 8 made the
+      relay ρ ≈ 8‖τ‖: diverged on ur5 at 0.69 s, dt 4.3·10⁻⁴), Γ2 = 0 (errata C4, G-obs-1).
     """
     kp, kd = pd_gains(robot, targets)
     w, z = targets.bandwidth, targets.damping
@@ -101,53 +105,76 @@ def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGET
         if law_id == "compensator2":
             out["lambda01"] = 0.5
         return out
-    if law_id in ("observer_uncertainty", "observer_tracking"):
+    if law_id in ("observer_uncertainty", "observer_tracking", "canudas_adaptive"):
+        sog = sliding_observer_gains(robot, targets)
         b = arm_bounds(robot)
+        if law_id == "canudas_adaptive":
+            return {
+                **sog,
+                "Gamma1": 0.001,
+                "Gamma2": 0.0,
+                "sigma0": 1.0,
+                "sigma1": b.a_g_max,
+                "sigma2": 0.02,
+            }
         out = {
-            "K2": observer_k2(robot),
-            "Lam": 5.0,
-            "Lam1": 1.0,
-            "Lam2": 1.0,
+            **sog,
             "Gamma1": 0.001,
             "Gamma2": 10.0,
-            "Gamma_inv": 1.0,
             "sigma01": 0.0,
             "sigma11": b.a_g_max,
             "sigma12": 0.02,
-            "boundary_layer": 1e-3,
         }
         if law_id == "observer_tracking":
             out["Gamma_e"] = np.minimum(10.0, np.sqrt(4.75 * np.asarray(out["K2"])))
         return out
-    if law_id == "canudas_adaptive":
-        from thesis_ctl.controllers.adaptive import generic_pd
-
-        return {
-            "K2": generic_pd(robot)[1],
-            "Lam": 5.0,
-            "Lam1": 1.0,
-            "Lam2": 1.0,
-            "Gamma1": 0.001,
-            "Gamma2": 0.0,
-            "Gamma_inv": 1.0,
-            "boundary_layer": 1e-3,
-            "sigma0": 1.0,
-            "sigma1": arm_bounds(robot).a_g_max,
-            "sigma2": 8.0,
-        }
     raise KeyError(law_id)
 
 
-def observer_k2(robot: Robot, rate: float = 300.0) -> np.ndarray:
-    """K2 = c·diag(M) at mid-range, c = min(20, rate/λmax(M⁻¹ diag M)): the K_D of
-    :func:`~thesis_ctl.controllers.adaptive.generic_pd` (c = 20), lowered until the fastest mode
-    of M⁻¹K2 is ``rate`` 1/s (≈ 270 1/s for the printed K2 = 200 on the vertical arm)."""
-    from thesis_ctl.controllers.adaptive import generic_pd
+def velocity_loop_rate(robot: Robot, K2: np.ndarray, lam: float, n_samples: int = 20) -> float:
+    """κ = max_q max Re λ(M(q)⁻¹K2) + λ: the rate at which the law's torque answers an error x̃2
+    of the observed velocity.
 
-    _, kd = generic_pd(robot)
-    lo = np.where(np.isfinite(robot.lower), robot.lower, 0.0)
-    hi = np.where(np.isfinite(robot.upper), robot.upper, 0.0)
-    M = robot.M(0.5 * (lo + hi))
-    d = np.asarray(kd, dtype=float) / 20.0  # generic_pd's (floored) diagonal of M
-    kappa = float(np.max(np.linalg.eigvals(np.linalg.solve(M, np.diag(d))).real))
-    return min(20.0, rate / kappa) * d
+    In the sliding-observer adaptive laws τ = Y(x1, x̂2, q̇_r, q̈_r′)θ̂ − K2 S′ depends on x̂2
+    through −K2 x̂2 and M̂q̈_r′ = … − M̂Λx̂2; at θ̂ = θ* an observation error x̃2 accelerates the
+    arm by −(M⁻¹K2 + Λ)x̃2, which the model-free x̂2 equation sees as −ẋ2 (Λ = λI). Over home,
+    the centre and ``n_samples`` seeded configurations (:func:`sample_configurations`, seed 0).
+    """
+    from thesis_ctl.tuning.bounds import sample_configurations
+
+    k2 = np.broadcast_to(np.asarray(K2, dtype=float), (robot.n,))
+    worst = 0.0
+    for q in sample_configurations(robot, n_samples, 0):
+        ev = np.linalg.eigvals(np.linalg.solve(robot.M(q), np.diag(k2)))
+        worst = max(worst, float(np.max(ev.real)))
+    return worst + float(lam)
+
+
+def sliding_observer_gains(robot: Robot, targets: DesignTargets = DEFAULT_TARGETS) -> dict:
+    """The designed gains shared by the sliding-observer adaptive laws ([10], 4.2.1, 4.2.2).
+
+    * K2 = 2ζωD, Λ = ω/(2ζ)·I: S′ = x̂2 − ṙ + Λe, so on the patch (x̂2 ≈ q̇)
+      M ë + K2 ė + K2Λ e ≈ 0 at θ̂ = θ*, i.e. the PD family's loop (K_d = 2ζωD,
+      K_p = ω²D: both poles at −ω where M ≈ D). Λ stays a scalar: a per-joint Λ = K_p/K2 with
+      the URDF damping (the PD family's ω²D + ωB, Λ₇ = 2318 on xarm7's wrist) made the laws
+      diverge on xarm7 and z1 within 0.05 s from θ̂(0) = 0 (errata G-obs-1).
+    * Γ⁻¹ = k_g of :func:`adaptation_gain` with K = K2 (one entry per parameter, τ_a).
+    * Λ1 = Λ2 = 1 (a patch |x̃2ᵢ| < 1 rad/s, μ = Λ2Λ1⁻¹ = 1).
+    * boundary layer w = Λ1/(r κ), r = ``observer_ratio``, κ = :func:`velocity_loop_rate`:
+      in the layer Λ1 sat(x̃1/w) is x̃2 low-passed at β = Λ1/w, and the torque feeds x̃2 back
+      into the arm's acceleration at the rate κ; the observer must be the faster loop
+      (β = 1000 1/s, the previous w = 10⁻³, is below κ = 1.3·10³ on xarm7 and z1: divergence).
+      β is then the loop's fastest mode and sets :func:`~thesis_ctl.tuning.safe_dt`.
+    """
+    _, kd = pd_gains(robot, targets)
+    lam = targets.bandwidth / (2.0 * targets.damping)
+    lam1 = 1.0
+    kappa = velocity_loop_rate(robot, kd, lam)
+    return {
+        "K2": kd,
+        "Lam": lam,
+        "Lam1": lam1,
+        "Lam2": 1.0,
+        "Gamma_inv": adaptation_gain(robot, kd, targets),
+        "boundary_layer": lam1 / (targets.observer_ratio * kappa),
+    }

@@ -33,6 +33,7 @@ two). Their error after 0.5 s already shows it (23.7 %, 2.5 %, 10.9 %).
 from __future__ import annotations
 
 import math
+from contextlib import nullcontext
 
 import numpy as np
 
@@ -92,12 +93,17 @@ def closed_loop_jacobian(law: Controller, q: np.ndarray, *, rel: float = 1e-6) -
     x0 = np.concatenate([q, u, z0])
     idx = np.arange(x0.size)
     J = np.empty((idx.size, idx.size))
-    for col, k in enumerate(idx):
-        h = rel * max(1.0, abs(x0[k]))
-        xp, xm = x0.copy(), x0.copy()
-        xp[k] += h
-        xm[k] -= h
-        J[:, col] = ((_rhs(law, xp, ref) - _rhs(law, xm, ref)) / (2.0 * h))[idx]
+    # on the switching surface (a boundary layer: z0 is not offset) a unit-vector relay (the
+    # sliding-observer laws' v) has no slope to linearise: it is left out (the probe checks it)
+    relay_off = getattr(law, "without_relay", None)
+    on_surface = float(law.gains.get("boundary_layer", 0.0) or 0.0) > 0.0
+    with relay_off() if relay_off is not None and on_surface else nullcontext():
+        for col, k in enumerate(idx):
+            h = rel * max(1.0, abs(x0[k]))
+            xp, xm = x0.copy(), x0.copy()
+            xp[k] += h
+            xm[k] -= h
+            J[:, col] = ((_rhs(law, xp, ref) - _rhs(law, xm, ref)) / (2.0 * h))[idx]
     return J
 
 
