@@ -376,7 +376,7 @@ def test_runs_five_seconds_on_other_arms(law_id, arm, request):
     """Generic defaults (thesis_ctl.tuning), generic sines reference, θ̂(0) = 0 and the step
     from the arm (safe_dt). The adaptive laws' generic σ11 = max‖M⁻¹g‖ meets A4's free-fall
     condition (errata F1; with the former σ11 = 1 they diverged from θ̂(0) = 0 within 0.16 s);
-    they run 1 s (their safe step is ~10⁻⁴ s), the nonlinear observers 5 s."""
+    they run 1 s (their safe step is 1–4·10⁻⁴ s), the nonlinear observers 5 s."""
     from thesis_ctl.tuning import safe_dt
 
     robot = request.getfixturevalue(arm)
@@ -395,7 +395,7 @@ def test_runs_five_seconds_on_other_arms(law_id, arm, request):
         record_every=max(1, round(1e-3 / dt)),
     )
     assert not res.diverged and np.all(np.isfinite(res.z))
-    if adaptive:  # the matrix's target: worst joint ≤ 10 % of max|r| (5.3 % on the Panda)
+    if adaptive:  # the matrix's target: worst joint ≤ 10 % of max|r| (0.45 % on the Panda)
         assert np.all(np.abs(res.e).max(axis=0) <= 0.1 * np.abs(res.r).max(axis=0))
     else:
         assert np.abs(res.e).max() < 0.05
