@@ -22,14 +22,7 @@ ARMS = ("ur5", "z1")
 DURATION = 0.2
 
 #: (law, arm) → why it misses the target today (measured with this file's DURATION).
-KNOWN_FAILURES: dict[tuple[str, str], str] = {
-    ("canudas_adaptive", "ur5"): "slow adaptation from θ̂(0) = 0: 32 % after 0.2 s",
-    ("observer_uncertainty", "ur5"): "32 % after 0.2 s (15 % after 1 s)",
-    ("observer_tracking", "ur5"): "32 % after 0.2 s (15 % after 1 s)",
-    ("canudas_adaptive", "z1"): "17 % after 0.2 s",
-    ("observer_uncertainty", "z1"): "A4's σ12 ≥ 1/λmin(M) fails: 17 % after 0.2 s",
-    ("observer_tracking", "z1"): "A4's σ12 ≥ 1/λmin(M) fails: 17 % after 0.2 s",
-}
+KNOWN_FAILURES: dict[tuple[str, str], str] = {}
 
 
 @functools.cache

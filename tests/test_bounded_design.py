@@ -1,5 +1,5 @@
 """The generic design of the bounded form, its printed form and compensators 1–2 (issue 11;
-errata G-bnd-1, G-bnd-2), each formula against an independent computation."""
+errata G3, G4), each formula against an independent computation."""
 
 from __future__ import annotations
 

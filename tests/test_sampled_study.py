@@ -54,9 +54,7 @@ def _check_row(plant, row: dict, duration: float) -> None:
     assert row["rms_e"] == pytest.approx(max(m["rms_tracking_error"]), rel=1e-12)
     if law == "observer_tracking":
         x1t = res.state("x1_hat") - res.q
-        assert row["rms_x1_tilde"] == pytest.approx(
-            np.sqrt((x1t**2).mean(axis=0)).max(), rel=1e-12
-        )
+        assert row["rms_x1_tilde"] == pytest.approx(np.sqrt((x1t**2).mean(axis=0)).max(), rel=1e-12)
     else:
         assert row["rms_x1_tilde"] is None
     # chattering: τ at every sample (every m-th recorded step), RMS of Δτ/Ts, worst joint

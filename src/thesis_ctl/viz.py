@@ -397,9 +397,7 @@ def animate(
     from thesis_ctl.atomic import atomic_write_text
 
     _meshcat()
-    results: list[SimulationResult] = (
-        list(result) if isinstance(result, Sequence) else [result]
-    )
+    results: list[SimulationResult] = list(result) if isinstance(result, Sequence) else [result]
     if not results:
         raise ConfigError("animation: no result to animate")
     if robot is None:

@@ -23,6 +23,7 @@ from thesis_ctl.errors import EXIT_DIVERGED, EXIT_INTERNAL, ConfigError
 
 TABLE_IDS = ["II", "III", "IV", "V", "VI", "VII", "VIII", "IX"]
 
+
 def exit_code(outcomes) -> int:
     """1 if any run raised, else 3 if any diverged, else 0 (outcomes or problem dicts)."""
     statuses = {o["status"] if isinstance(o, dict) else o.status for o in outcomes}

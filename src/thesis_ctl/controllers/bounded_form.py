@@ -70,7 +70,7 @@ class BoundedForm(Controller):
     δ_i replaces sgn S_i by sat(S_i/δ_i): δ_i = 0 is the exact law (discontinuous; it chatters
     with a fixed step). A fixed δ > 0 makes it Lipschitz, with slope ρ̂_i/δ ≤ φᵀθ_max,i/δ
     (bounded thanks to the projection) — a slope that grows with the estimate and with φ. The
-    slope cap s_i (δ_i ≥ ρ̂_i/s_i; errata G-bnd-1) fixes it instead: inside the layer the bound
+    slope cap s_i (δ_i ≥ ρ̂_i/s_i; errata G3) fixes it instead: inside the layer the bound
     term is exactly −s_i S_i whatever ρ̂_i, outside it −ρ̂_i sgn S_i; with δ = 0 and every
     s_i > 0 the law is Lipschitz (``is_smooth``) and its fastest mode does not depend on θ̂.
 
@@ -79,7 +79,7 @@ class BoundedForm(Controller):
     θ_max), boundary_layer (δ ≥ 0), layer_slope (s_i ≥ 0, diagonal). Printed defaults on the
     2-DOF payload arm (Table IV): λ₀ = 0.5, K1 = 75 I, K2 = 40 I, k_g = 12, σ = 5000 I,
     M_M = 20, C_M = 5 (G_M = 0: g ≡ 0 on that arm; δ = 0.05 is not printed; no slope cap,
-    s = 0). Generic arms (:func:`thesis_ctl.tuning.design.bounded_gains`, errata G-bnd-1):
+    s = 0). Generic arms (:func:`thesis_ctl.tuning.design.bounded_gains`, errata G3):
     K1, K2 = σ, λ₀ from :func:`~thesis_ctl.tuning.design.model_free_pd` (K1 sized so that the
     PD part alone holds the unit-scale bound φᵀθ*_i within ``position_tolerance``, K2 = 2ζωD_f,
     λ₀ = ½ of A3's largest), limits θ_max twice the sampled bounds of the controller's model,

@@ -85,7 +85,7 @@ class BoundedPrinted(Controller):
     (Table IV, line 1964) λ₀ = 0.5, K1 = 75 I, K2 = 40 I, k_g = 12, σ_n = 5000 I; 2-DOF vertical
     arm (Table IX) K1 = diag[10, 5], K2 = diag[5, 1], σ_n = 9000, λ₀ = 0.5, k_g = 10⁴ (not
     printed). Generic arms (:func:`thesis_ctl.tuning.design.bounded_printed_gains`, errata
-    G-bnd-1): K1, K2 = σ, λ₀ of :func:`~thesis_ctl.tuning.design.model_free_pd` (as ``bounded``:
+    G3): K1, K2 = σ, λ₀ of :func:`~thesis_ctl.tuning.design.model_free_pd` (as ``bounded``:
     W has no gravity column, so the PD part must hold g(q)) and the per-parameter
     k_g,j = 1/(τ_a max_j (Wᵀ K2⁻¹ W)_jj) at a unit-scale reference. ``thesis-ctl gains`` reports
     the premise it cannot meet on an arm with gravity (W θ* = model term: at rest W = 0).

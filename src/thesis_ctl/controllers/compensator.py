@@ -123,7 +123,7 @@ class Compensator1(_Compensator):
     (Table III's; the column's "ε₀ = 0.045" is Whitcomb's, errata C6; λ₀₁ = 1.0 and
     k_g = 10⁴ not printed). Generic arms (:func:`thesis_ctl.tuning.design.law_gains`):
     K2 = σ = 2ζωD, λ₀ = 1 (4 × the bound λ₀ > ¼: the virtual reference's −λ₀M̂(θ̂)ė is a
-    damping through the estimate, and M̂(θ̂) overshoots M from θ̂(0) = 0; errata G-bnd-2),
+    damping through the estimate, and M̂(θ̂) overshoots M from θ̂(0) = 0; errata G4),
     λ₀₁ = 0.5, the per-parameter k_g,j = 1/(τ_a·max (YᵀK2⁻¹Y)_jj).
     """
 
@@ -223,7 +223,7 @@ class Compensator2(_Compensator):
     σ = 9000, λ₀ = λ₀₁ = 0.5 (Table III's, errata C6; k_g = 10⁴ not printed). Generic arms
     (:func:`thesis_ctl.tuning.design.law_gains`): K1 = ω²D + ωB, K2 = σ = 2ζωD,
     λ₀ = λ₀₁ = 0.5, k_g,j = 1/(λ₀²·τ_a·max (YᵀK2⁻¹Y)_jj): the adaptation 3.24 acts through
-    λ₀S₂ = λ₀²ė + λ₀λe, so its fast rate is λ₀²k_g·YᵀK2⁻¹Y (errata G-bnd-2).
+    λ₀S₂ = λ₀²ė + λ₀λe, so its fast rate is λ₀²k_g·YᵀK2⁻¹Y (errata G4).
     """
 
     id = "compensator2"
