@@ -637,6 +637,7 @@ def attach(
         def damped_acceleration(q, v, u):
             return aba(sim.model, sim.data, q, v, u - b * v)
 
+        damped_acceleration.damping = b  # type: ignore[attr-defined]  # the compiled loop's u − b v
         sim.plant_acceleration = damped_acceleration
         step, order, dissipation = rk4_step, 4, _Viscous(b)
         scheme = f"explicit RK4 (dt·λmax(M⁻¹B) = {rho:.3g})"

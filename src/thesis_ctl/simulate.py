@@ -53,10 +53,11 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from thesis_ctl import _native
 from thesis_ctl import plant as _plant
 from thesis_ctl.controllers.base import Controller, Measurement
 from thesis_ctl.errors import ConfigError, SimulationDiverged
-from thesis_ctl.measurement import MeasurementModel
+from thesis_ctl.measurement import MeasurementModel, Sensor
 from thesis_ctl.result import Divergence, SimulationResult
 from thesis_ctl.robot import Robot
 from thesis_ctl.trajectories import Reference
@@ -844,6 +845,10 @@ def _run_fixed(
     """The fixed-step loop; ``sampling`` = (plant steps per control period, Ts) or (None, None)
     for continuous control."""
     m, Ts = sampling
+    native = _native_loop(sim, method, payload_change, rec)
+    if native is not None:
+        _run_native(native, sim, x, n_steps, dt, every, rec, method, report, sampling)
+        return
     stage = sim.stage
     verify = sim.monitor.verify
     add = rec.add
@@ -898,6 +903,125 @@ def _run_fixed(
         sim.sample(t_end, x, n_steps, r_end)
     _, tau, _, a, meas, tau_d = stage(t_end, x, n_steps, r_end)
     add(t_end, x, tau, a, meas, tau_d, r_end)
+
+
+def _native_loop(sim: _Loop, method, payload_change, rec):
+    """The compiled loop (:mod:`thesis_ctl._native`) if this run is of the kind it steps, else
+    None: RK4 or Euler, the rigid plant or light viscous damping (no stick/slip step), no
+    disturbance, no payload change, no acceleration feedback, exact positions (velocity noise is
+    fine), a plant known to be physical. Any other run takes the Python loop below."""
+    if method not in ("rk4", "euler") or sim.friction is not None or sim.dist is not None:
+        return None
+    if payload_change is not None or sim.accel or sim.monitor.check_M:
+        return None
+    sensor = sim.sensor
+    if type(sensor) is not Sensor or not sensor.exact_q or rec.q_meas is not None:
+        return None
+    if rec.tau_d is not None:
+        return None
+    stage = getattr(sim.stage, "__func__", None)
+    if stage is not _Loop.stage and stage is not _Loop.held_stage:
+        return None
+    pa = sim.plant_acceleration
+    if getattr(pa, "__func__", None) is not _Loop.plant_acceleration and getattr(
+        pa, "damping", None
+    ) is None:
+        return None
+    return _native.load()
+
+
+def _run_native(mod, sim: _Loop, x, n_steps, dt, every, rec, method, report, sampling):
+    """:func:`_run_fixed`'s loop stepped by the compiled kernel (same operations, same order)."""
+    m, Ts = sampling
+    n, nz, n2 = sim.n, sim.law.nz, sim.n2
+    nx = n2 + nz
+    sensor = sim.sensor
+    pa = sim.plant_acceleration
+    damping = None if getattr(pa, "__func__", None) is _Loop.plant_acceleration else pa.damping
+    X = np.array(x, dtype=float)
+    S = np.zeros((4, nx))
+    X0 = np.zeros(nx)
+    noise = None if sensor.v_noise is None else np.ascontiguousarray(sensor.v_noise, dtype=float)
+    VM = np.zeros((4, n))
+    meas = []
+    for j in range(4):
+        if not sensor.with_v:
+            vm = None
+        else:
+            vm = S[j, n:n2] if noise is None else VM[j]
+        meas.append(Measurement(S[j, :n], vm, None))
+    HT = np.zeros(n)
+    ZH = np.zeros(nz)
+    U = np.zeros(n)
+    rec_k = np.array([rec.k], dtype=np.int64)
+    n_rec = len(rec.t)
+    record = (rec.t, rec.x, rec.a, rec.r, rec.rd, rec.rdd, rec.tau, rec.v_meas, n_rec)
+    ctx = (
+        sim.calc,
+        pin.aba,
+        sim.model,
+        sim.data,
+        np.asarray,
+        tuple(S[j, n2:] for j in range(4)),
+        tuple(meas),
+        tuple(S[j, :n] for j in range(4)),
+        tuple(S[j, n:n2] for j in range(4)),
+        U,
+        n,
+        nz,
+        int(every),
+        0 if m is None else int(m),
+        method == "euler",
+        float(dt),
+        0.0 if Ts is None else float(Ts),
+        X,
+        S,
+        X0,
+        None if damping is None else np.ascontiguousarray(damping, dtype=float),
+        sim.monitor.bound,
+        VM,
+        noise,
+        HT,
+        ZH,
+        record,
+        rec_k,
+        0 if noise is None else len(noise),
+        U,
+    )
+    refs = _StageReferences(sim, n_steps, dt)
+    run = mod.run
+    verify = sim.monitor.verify
+    k = 0
+    try:
+        while k < n_steps:
+            refs.at(k)
+            stop = k + 1 if (k & 255) == 0 else (k | 255) + 1
+            stop = min(stop, refs.k1, n_steps)
+            k, code = run(ctx, k, stop, refs.rows, refs.k0)
+            j = k - 1
+            if code:
+                t = j * dt
+                x0 = X0.copy()
+                verify(t + dt, X.copy(), (t, dt, j, x0, x0) if code == 1 else None)
+            if (j & 255) == 0:
+                report(j / n_steps)
+    finally:
+        rec.k = int(rec_k[0])
+    if m is not None:
+        # the sampled-data state of the Python side, for the last recorded stage below
+        sim.zdot_held = ZH.copy()
+        tau_h = HT.copy()
+        tau_h.flags.writeable = False
+        v_h = None if not sensor.with_v else (VM[0].copy() if noise is not None else None)
+        sim.held = (tau_h, Measurement(S[0, :n].copy(), v_h, None))
+    x = X.copy()
+    t_end = n_steps * dt
+    r_end = refs.at(n_steps)[0]
+    if m is not None and n_steps % m == 0:
+        x = sim.advance_state(x, Ts)
+        sim.sample(t_end, x, n_steps, r_end)
+    _, tau, _, a, meas_end, tau_d = sim.stage(t_end, x, n_steps, r_end)
+    rec.add(t_end, x, tau, a, meas_end, tau_d, r_end)
 
 
 def _run_ivp(sim: _Loop, x0, n_steps, dt, every, rec, rtol, atol):

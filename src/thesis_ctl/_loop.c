@@ -1,0 +1,402 @@
+/* The fixed-step closed loop of thesis_ctl.simulate without the NumPy glue.
+ *
+ * Compiled on first use by thesis_ctl._native (plain CPython C API, no NumPy headers); used by
+ * thesis_ctl.simulate._run_fixed when the run is of the common kind (see _native.supported).
+ * It steps the *same* scheme as the Python loop, operation for operation:
+ *
+ *   - the law is the Python callable (sim.calc), called with the same arguments (time as a
+ *     Python float, z, a Measurement, the stage's (r, rd, rdd) tuple);
+ *   - the plant's forward dynamics is the same pinocchio.aba callable with the same values
+ *     (q, v as arrays, u = tau, or tau - b*v for light viscous damping);
+ *   - every elementwise operation is the one NumPy performs, in the same order, in IEEE double
+ *     (compiled with -ffp-contract=off: no fused multiply-add), so results are bit-identical;
+ *     NumPy's elementwise +, -, * are correctly rounded, as is each C operation here.
+ *
+ * What stays in Python: rare events (a step with no input power, a failed bound check: the
+ * loop returns and Python calls the monitor), set-up, the last recorded stage, exceptions.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <string.h>
+#include <math.h>
+
+typedef struct {
+    Py_buffer b;
+    int held;
+} Buf;
+
+static int get_buf(PyObject *obj, Py_ssize_t len, Buf *out, int writable) {
+    out->held = 0;
+    int flags = PyBUF_FORMAT | PyBUF_C_CONTIGUOUS | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(obj, &out->b, flags) < 0) return -1;
+    out->held = 1;
+    if (out->b.format == NULL || strcmp(out->b.format, "d") != 0 ||
+        out->b.len != (Py_ssize_t)(len * sizeof(double))) {
+        PyErr_Format(PyExc_TypeError, "_loop: expected %zd float64 values", len);
+        PyBuffer_Release(&out->b);
+        out->held = 0;
+        return -1;
+    }
+    return 0;
+}
+
+static void rel(Buf *b) {
+    if (b->held) PyBuffer_Release(&b->b);
+    b->held = 0;
+}
+
+#define D(bb) ((double *)(bb).b.buf)
+
+/* copy `len` float64 values of a returned object into dst (via asarray when it is not a
+ * contiguous float64 buffer of that length: the law's contract is a float array) */
+static int copy_values(PyObject *obj, Py_ssize_t len, double *dst, PyObject *asarray) {
+    Buf b;
+    if (get_buf(obj, len, &b, 0) == 0) {
+        if (len) memcpy(dst, b.b.buf, (size_t)len * sizeof(double));
+        rel(&b);
+        return 0;
+    }
+    PyErr_Clear();
+    PyObject *arr = PyObject_CallOneArg(asarray, obj);
+    if (arr == NULL) return -1;
+    int rc = get_buf(arr, len, &b, 0);
+    if (rc == 0) {
+        if (len) memcpy(dst, b.b.buf, (size_t)len * sizeof(double));
+        rel(&b);
+    }
+    Py_DECREF(arr);
+    return rc;
+}
+
+typedef struct {
+    PyObject *calc, *aba, *model, *data, *asarray;
+    PyObject *zs, *meas, *qs, *vs; /* tuples of 4 */
+    PyObject *U;                   /* u = tau - b*v buffer (damped plant) */
+    Py_ssize_t n, nz, nx, every, m;
+    int euler, damped, noise, rec_vm;
+    double dt, Ts;
+    double *X, *S, *X0, *b, *bound, *U_d, *VM, *noise_d, *HT, *ZH;
+    Py_ssize_t noise_rows;
+    double *rt, *rx, *ra, *rr, *rrd, *rrdd, *rtau, *rvm;
+    long long *rec_k;
+} Ctx;
+
+/* The law at stage j (state in S[j], its measurement meas[j]); writes tau and zdot.
+ * Returns 0, or -1 with an exception set. */
+static int law(Ctx *c, int j, double t, Py_ssize_t k, PyObject *ref, double *tau, double *zdot) {
+    Py_ssize_t n = c->n;
+    double *xs = c->S + j * c->nx;
+    if (c->noise) {
+        Py_ssize_t kk = k < c->noise_rows - 1 ? k : c->noise_rows - 1;
+        double *w = c->noise_d + kk * n, *vm = c->VM + j * n, *v = xs + n;
+        for (Py_ssize_t i = 0; i < n; i++) vm[i] = v[i] + w[i];
+    }
+    PyObject *tobj = PyFloat_FromDouble(t);
+    if (tobj == NULL) return -1;
+    PyObject *res = PyObject_CallFunctionObjArgs(c->calc, tobj, PyTuple_GET_ITEM(c->zs, j),
+                                                 PyTuple_GET_ITEM(c->meas, j), ref, NULL);
+    Py_DECREF(tobj);
+    if (res == NULL) return -1;
+    PyObject *tau_o = NULL, *zdot_o = NULL;
+    if (PyTuple_Check(res) && PyTuple_GET_SIZE(res) == 2) {
+        tau_o = PyTuple_GET_ITEM(res, 0);
+        zdot_o = PyTuple_GET_ITEM(res, 1);
+    } else {
+        PyErr_SetString(PyExc_TypeError, "a law's calc must return (tau, zdot)");
+        Py_DECREF(res);
+        return -1;
+    }
+    if (copy_values(tau_o, n, tau, c->asarray) < 0 ||
+        copy_values(zdot_o, c->nz, zdot, c->asarray) < 0) {
+        Py_DECREF(res);
+        return -1;
+    }
+    Py_DECREF(res);
+    return 0;
+}
+
+/* q̈ = aba(model, data, q_j, v_j, u) with u = tau (or tau - b*v), into a. */
+static int plant(Ctx *c, int j, const double *tau, double *a) {
+    Py_ssize_t n = c->n;
+    double *xs = c->S + j * c->nx;
+    PyObject *u_o;
+    PyObject *tmp = NULL;
+    if (c->damped) {
+        double *v = xs + n;
+        for (Py_ssize_t i = 0; i < n; i++) c->U_d[i] = tau[i] - c->b[i] * v[i];
+        u_o = c->U;
+    } else {
+        /* a fresh array holding tau (the law's own array is not kept) */
+        u_o = c->U;
+        memcpy(c->U_d, tau, (size_t)n * sizeof(double));
+    }
+    PyObject *res = PyObject_CallFunctionObjArgs(c->aba, c->model, c->data,
+                                                 PyTuple_GET_ITEM(c->qs, j),
+                                                 PyTuple_GET_ITEM(c->vs, j), u_o, NULL);
+    (void)tmp;
+    if (res == NULL) return -1;
+    int rc = copy_values(res, n, a, c->asarray);
+    Py_DECREF(res);
+    return rc;
+}
+
+static int all_zero(const double *u, Py_ssize_t n) {
+    for (Py_ssize_t i = 0; i < n; i++)
+        if (u[i] != 0.0) return 0;
+    return 1;
+}
+
+static int ref_values(PyObject *ref, Py_ssize_t n, double *r, double *rd, double *rdd,
+                      PyObject *asarray) {
+    if (!PyTuple_Check(ref) || PyTuple_GET_SIZE(ref) != 3) {
+        PyErr_SetString(PyExc_TypeError, "a stage reference must be a tuple (r, rd, rdd)");
+        return -1;
+    }
+    if (copy_values(PyTuple_GET_ITEM(ref, 0), n, r, asarray) < 0) return -1;
+    if (copy_values(PyTuple_GET_ITEM(ref, 1), n, rd, asarray) < 0) return -1;
+    if (copy_values(PyTuple_GET_ITEM(ref, 2), n, rdd, asarray) < 0) return -1;
+    return 0;
+}
+
+/* run(ctx, k_start, k_stop, rows, k_rows0) -> (k_next, code)
+ *   code 0: steps k_start..k_stop-1 done;
+ *   code 1: step k_next-1 done but its verification needs Python (passive step);
+ *   code 2: step k_next-1 done, its fused bound check failed (Python diagnoses). */
+static PyObject *run(PyObject *self, PyObject *args) {
+    PyObject *ctx, *rows;
+    Py_ssize_t k_start, k_stop, k_rows0;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O!nnO!n", &PyTuple_Type, &ctx, &k_start, &k_stop, &PyList_Type,
+                          &rows, &k_rows0))
+        return NULL;
+    if (PyTuple_GET_SIZE(ctx) != 30) {
+        PyErr_SetString(PyExc_ValueError, "_loop.run: bad context");
+        return NULL;
+    }
+    Ctx c;
+    memset(&c, 0, sizeof c);
+    Buf bufs[20];
+    int nb = 0;
+    PyObject *ret = NULL;
+#define ITEM(i) PyTuple_GET_ITEM(ctx, i)
+    c.calc = ITEM(0);
+    c.aba = ITEM(1);
+    c.model = ITEM(2);
+    c.data = ITEM(3);
+    c.asarray = ITEM(4);
+    c.zs = ITEM(5);
+    c.meas = ITEM(6);
+    c.qs = ITEM(7);
+    c.vs = ITEM(8);
+    c.U = ITEM(9);
+    c.n = PyLong_AsSsize_t(ITEM(10));
+    c.nz = PyLong_AsSsize_t(ITEM(11));
+    c.every = PyLong_AsSsize_t(ITEM(12));
+    c.m = PyLong_AsSsize_t(ITEM(13));
+    c.euler = PyObject_IsTrue(ITEM(14));
+    c.dt = PyFloat_AsDouble(ITEM(15));
+    c.Ts = PyFloat_AsDouble(ITEM(16));
+    if (PyErr_Occurred()) return NULL;
+    c.nx = 2 * c.n + c.nz;
+    Py_ssize_t n = c.n, nz = c.nz, nx = c.nx, n2 = 2 * n;
+    /* buffers: 17 X, 18 S (4*nx), 19 X0, 20 b or None, 21 bound, 22 VM (4*n) or None,
+     * 23 noise or None, 24 HT (n), 25 ZH (nz), 26 record arrays tuple, 27 rec_k int64[1],
+     * 28 noise rows, 29 U (n) */
+#define GETW(idx, len, dst, w)                                        \
+    do {                                                              \
+        if (get_buf(ITEM(idx), (len), &bufs[nb], (w)) < 0) goto done; \
+        dst = D(bufs[nb]);                                            \
+        nb++;                                                         \
+    } while (0)
+#define GET(idx, len, dst) GETW(idx, len, dst, 1)
+    GET(17, nx, c.X);
+    GET(18, 4 * nx, c.S);
+    GET(19, nx, c.X0);
+    c.damped = ITEM(20) != Py_None;
+    if (c.damped) GETW(20, n, c.b, 0);
+    GETW(21, nx, c.bound, 0);
+    c.noise = ITEM(23) != Py_None;
+    c.noise_rows = PyLong_AsSsize_t(ITEM(28));
+    if (PyErr_Occurred()) goto done;
+    if (c.noise) {
+        GET(22, 4 * n, c.VM);
+        GETW(23, c.noise_rows * n, c.noise_d, 0);
+    }
+    GET(24, n, c.HT);
+    if (nz) GET(25, nz, c.ZH);
+    GET(29, n, c.U_d);
+    {
+        PyObject *rec = ITEM(26);
+        if (!PyTuple_Check(rec) || PyTuple_GET_SIZE(rec) != 9) {
+            PyErr_SetString(PyExc_ValueError, "_loop.run: bad record tuple");
+            goto done;
+        }
+        Py_ssize_t n_rec = PyLong_AsSsize_t(PyTuple_GET_ITEM(rec, 8));
+        if (PyErr_Occurred()) goto done;
+#define GETR(idx, len, dst)                                                      \
+    do {                                                                         \
+        if (get_buf(PyTuple_GET_ITEM(rec, idx), (len), &bufs[nb], 1) < 0) goto done; \
+        dst = D(bufs[nb]);                                                       \
+        nb++;                                                                    \
+    } while (0)
+        GETR(0, n_rec, c.rt);
+        GETR(1, n_rec * nx, c.rx);
+        GETR(2, n_rec * n, c.ra);
+        GETR(3, n_rec * n, c.rr);
+        GETR(4, n_rec * n, c.rrd);
+        GETR(5, n_rec * n, c.rrdd);
+        GETR(6, n_rec * n, c.rtau);
+        c.rec_vm = PyTuple_GET_ITEM(rec, 7) != Py_None;
+        if (c.rec_vm) GETR(7, n_rec * n, c.rvm);
+        {
+            Py_buffer kb;
+            if (PyObject_GetBuffer(ITEM(27), &kb, PyBUF_WRITABLE | PyBUF_FORMAT) < 0) goto done;
+            if (kb.len != 8 || kb.format == NULL ||
+                (strcmp(kb.format, "q") != 0 && strcmp(kb.format, "l") != 0)) {
+                PyBuffer_Release(&kb);
+                PyErr_SetString(PyExc_TypeError, "_loop.run: rec_k must be int64[1]");
+                goto done;
+            }
+            c.rec_k = (long long *)kb.buf;
+            bufs[nb].b = kb;
+            bufs[nb].held = 1;
+            nb++;
+        }
+        if (c.rec_k[0] < 0) {
+            PyErr_SetString(PyExc_ValueError, "_loop.run: bad record index");
+            goto done;
+        }
+        (void)n_rec;
+    }
+
+    {
+        double *K = PyMem_Malloc((size_t)(4 * nx + 4 * n + 3 * n + 1) * sizeof(double));
+        if (K == NULL) {
+            PyErr_NoMemory();
+            goto done;
+        }
+        double *tau = K + 4 * nx;       /* 4 stages × n */
+        double *a1 = tau + 4 * n;       /* unused slot kept for clarity */
+        double *r3 = a1;                /* r, rd, rdd of stage 1 (3 n) */
+        double h2 = 0.5 * c.dt, dt6 = c.dt / 6.0, dt = c.dt;
+        Py_ssize_t k = k_start;
+        int code = 0;
+        for (; k < k_stop; k++) {
+            double t = (double)k * dt;
+            PyObject *row = PyList_GET_ITEM(rows, k - k_rows0);
+            if (!PyTuple_Check(row) || PyTuple_GET_SIZE(row) != 3) {
+                PyErr_SetString(PyExc_TypeError, "_loop.run: bad reference row");
+                PyMem_Free(K);
+                goto done;
+            }
+            PyObject *ref1 = PyTuple_GET_ITEM(row, 0), *ref2 = PyTuple_GET_ITEM(row, 1),
+                     *ref4 = PyTuple_GET_ITEM(row, 2);
+            double *X = c.X;
+            int sampled = c.m > 0;
+            if (sampled && k % c.m == 0) {
+                if (k) {
+                    for (Py_ssize_t i = 0; i < nz; i++) X[n2 + i] = X[n2 + i] + c.Ts * c.ZH[i];
+                }
+                memcpy(c.S, X, (size_t)nx * sizeof(double));
+                if (law(&c, 0, t, k, ref1, c.HT, c.ZH) < 0) {
+                    PyMem_Free(K);
+                    goto done;
+                }
+            }
+            /* stage 1 at (t, X) */
+            memcpy(c.S, X, (size_t)nx * sizeof(double));
+            double *k1 = K;
+            if (sampled) {
+                memcpy(tau, c.HT, (size_t)n * sizeof(double));
+                for (Py_ssize_t i = 0; i < nz; i++) k1[n2 + i] = 0.0;
+            } else if (law(&c, 0, t, k, ref1, tau, k1 + n2) < 0) {
+                PyMem_Free(K);
+                goto done;
+            }
+            memcpy(k1, X + n, (size_t)n * sizeof(double));
+            if (plant(&c, 0, tau, k1 + n) < 0) {
+                PyMem_Free(K);
+                goto done;
+            }
+            if (k % c.every == 0) {
+                long long ri = c.rec_k[0];
+                if (ref_values(ref1, n, r3, r3 + n, r3 + 2 * n, c.asarray) < 0) {
+                    PyMem_Free(K);
+                    goto done;
+                }
+                c.rt[ri] = t;
+                memcpy(c.rx + ri * nx, X, (size_t)nx * sizeof(double));
+                memcpy(c.ra + ri * n, k1 + n, (size_t)n * sizeof(double));
+                memcpy(c.rr + ri * n, r3, (size_t)n * sizeof(double));
+                memcpy(c.rrd + ri * n, r3 + n, (size_t)n * sizeof(double));
+                memcpy(c.rrdd + ri * n, r3 + 2 * n, (size_t)n * sizeof(double));
+                memcpy(c.rtau + ri * n, tau, (size_t)n * sizeof(double));
+                if (c.rec_vm) memcpy(c.rvm + ri * n, c.VM, (size_t)n * sizeof(double));
+                c.rec_k[0] = ri + 1;
+            }
+            int passive;
+            memcpy(c.X0, X, (size_t)nx * sizeof(double));
+            if (c.euler) {
+                passive = all_zero(tau, n);
+                for (Py_ssize_t i = 0; i < nx; i++) X[i] = X[i] + dt * k1[i];
+            } else {
+                double ts[4] = {t, t + h2, t + h2, t + dt};
+                double cs[4] = {0.0, h2, h2, dt};
+                PyObject *refs[4] = {ref1, ref2, ref2, ref4};
+                for (int j = 1; j < 4; j++) {
+                    double *kp = K + (j - 1) * nx, *kj = K + j * nx, *xs = c.S + j * nx;
+                    double cj = cs[j];
+                    for (Py_ssize_t i = 0; i < nx; i++) xs[i] = X[i] + cj * kp[i];
+                    double *tj = tau + j * n;
+                    if (sampled) {
+                        memcpy(tj, c.HT, (size_t)n * sizeof(double));
+                        for (Py_ssize_t i = 0; i < nz; i++) kj[n2 + i] = 0.0;
+                    } else if (law(&c, j, ts[j], k, refs[j], tj, kj + n2) < 0) {
+                        PyMem_Free(K);
+                        goto done;
+                    }
+                    memcpy(kj, xs + n, (size_t)n * sizeof(double));
+                    if (plant(&c, j, tj, kj + n) < 0) {
+                        PyMem_Free(K);
+                        goto done;
+                    }
+                }
+                passive = all_zero(tau, n) && all_zero(tau + n, n) && all_zero(tau + 2 * n, n) &&
+                          all_zero(tau + 3 * n, n);
+                double *k2 = K + nx, *k3 = K + 2 * nx, *k4 = K + 3 * nx;
+                for (Py_ssize_t i = 0; i < nx; i++)
+                    X[i] = X[i] + dt6 * (((k1[i] + 2.0 * k2[i]) + 2.0 * k3[i]) + k4[i]);
+            }
+            int ok = 1;
+            for (Py_ssize_t i = 0; i < nx; i++) {
+                if (!(fabs(X[i]) <= c.bound[i])) {
+                    ok = 0;
+                    break;
+                }
+            }
+            if (passive || !ok) {
+                code = passive ? 1 : 2;
+                k++;
+                break;
+            }
+        }
+        PyMem_Free(K);
+        ret = Py_BuildValue("ni", k, code);
+    }
+done:
+    for (int i = 0; i < nb; i++) rel(&bufs[i]);
+    return ret;
+#undef ITEM
+#undef GET
+#undef GETW
+#undef GETR
+}
+
+static PyMethodDef methods[] = {
+    {"run", run, METH_VARARGS, "Step the fixed-step closed loop (see thesis_ctl._native)."},
+    {NULL, NULL, 0, NULL}};
+
+static struct PyModuleDef moddef = {PyModuleDef_HEAD_INIT, "_thesis_ctl_loop", NULL, -1, methods,
+                                    NULL, NULL, NULL, NULL};
+
+PyMODINIT_FUNC PyInit__thesis_ctl_loop(void) { return PyModule_Create(&moddef); }
