@@ -79,11 +79,43 @@ typedef struct {
     Py_ssize_t noise_rows;
     double *rt, *rx, *ra, *rr, *rrd, *rrdd, *rtau, *rvm;
     long long *rec_k;
+    /* computed torque evaluated here (law_kind 1): tau = rnea(q, v, rdd - Kd(v - rd) - Kp(q - r))
+     * [+ B rd + Fc sgn(rd)], the same operations as ComputedTorque.calc (+ FrictionFeedforward) */
+    int law_kind, ff;
+    PyObject *rnea, *cmodel, *cdata, *A, *mvs;
+    double *kp, *kd, *ffb, *ffc, *A_d;
 } Ctx;
+
+static double np_sign(double x) {
+    /* numpy.sign: 1, -1, 0 for ±0, NaN for NaN */
+    return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : (x == 0.0 ? 0.0 : x));
+}
+
+/* rv: the stage's (r, rd, rdd), 3 n values of the reference grid */
+static int law_ct(Ctx *c, int j, const double *rv, double *tau) {
+    Py_ssize_t n = c->n;
+    double *xs = c->S + j * c->nx;
+    double *q = xs, *v = c->noise ? c->VM + j * n : xs + n;
+    const double *r = rv, *rd = rv + n, *rdd = rv + 2 * n;
+    for (Py_ssize_t i = 0; i < n; i++)
+        c->A_d[i] = (rdd[i] - c->kd[i] * (v[i] - rd[i])) - c->kp[i] * (q[i] - r[i]);
+    PyObject *res = PyObject_CallFunctionObjArgs(c->rnea, c->cmodel, c->cdata,
+                                                 PyTuple_GET_ITEM(c->qs, j),
+                                                 PyTuple_GET_ITEM(c->mvs, j), c->A, NULL);
+    if (res == NULL) return -1;
+    int rc = copy_values(res, n, tau, c->asarray);
+    Py_DECREF(res);
+    if (rc < 0) return -1;
+    if (c->ff)
+        for (Py_ssize_t i = 0; i < n; i++)
+            tau[i] = (tau[i] + c->ffb[i] * rd[i]) + c->ffc[i] * np_sign(rd[i]);
+    return 0;
+}
 
 /* The law at stage j (state in S[j], its measurement meas[j]); writes tau and zdot.
  * Returns 0, or -1 with an exception set. */
-static int law(Ctx *c, int j, double t, Py_ssize_t k, PyObject *ref, double *tau, double *zdot) {
+static int law(Ctx *c, int j, double t, Py_ssize_t k, PyObject *ref, const double *rv,
+               double *tau, double *zdot) {
     Py_ssize_t n = c->n;
     double *xs = c->S + j * c->nx;
     if (c->noise) {
@@ -91,6 +123,7 @@ static int law(Ctx *c, int j, double t, Py_ssize_t k, PyObject *ref, double *tau
         double *w = c->noise_d + kk * n, *vm = c->VM + j * n, *v = xs + n;
         for (Py_ssize_t i = 0; i < n; i++) vm[i] = v[i] + w[i];
     }
+    if (c->law_kind == 1) return law_ct(c, j, rv, tau);
     PyObject *tobj = PyFloat_FromDouble(t);
     if (tobj == NULL) return -1;
     PyObject *res = PyObject_CallFunctionObjArgs(c->calc, tobj, PyTuple_GET_ITEM(c->zs, j),
@@ -146,36 +179,28 @@ static int all_zero(const double *u, Py_ssize_t n) {
     return 1;
 }
 
-static int ref_values(PyObject *ref, Py_ssize_t n, double *r, double *rd, double *rdd,
-                      PyObject *asarray) {
-    if (!PyTuple_Check(ref) || PyTuple_GET_SIZE(ref) != 3) {
-        PyErr_SetString(PyExc_TypeError, "a stage reference must be a tuple (r, rd, rdd)");
-        return -1;
-    }
-    if (copy_values(PyTuple_GET_ITEM(ref, 0), n, r, asarray) < 0) return -1;
-    if (copy_values(PyTuple_GET_ITEM(ref, 1), n, rd, asarray) < 0) return -1;
-    if (copy_values(PyTuple_GET_ITEM(ref, 2), n, rdd, asarray) < 0) return -1;
-    return 0;
-}
-
-/* run(ctx, k_start, k_stop, rows, k_rows0) -> (k_next, code)
+/* run(ctx, k_start, k_stop, rows, k_rows0, grid) -> (k_next, code)
+ *   grid: the reference chunk, float64 (3, m, 3, n): [stage time t_k, t_k + dt/2, t_k + dt]
+ *   × [steps k_rows0 … k_rows0 + m − 1] × [r, rd, rdd]; rows: the same as a list of m tuples
+ *   of 3 (r, rd, rdd) tuples of arrays (what a Python law receives), or None for a law
+ *   evaluated here.
  *   code 0: steps k_start..k_stop-1 done;
  *   code 1: step k_next-1 done but its verification needs Python (passive step);
  *   code 2: step k_next-1 done, its fused bound check failed (Python diagnoses). */
 static PyObject *run(PyObject *self, PyObject *args) {
-    PyObject *ctx, *rows;
+    PyObject *ctx, *rows, *grid_o;
     Py_ssize_t k_start, k_stop, k_rows0;
     (void)self;
-    if (!PyArg_ParseTuple(args, "O!nnO!n", &PyTuple_Type, &ctx, &k_start, &k_stop, &PyList_Type,
-                          &rows, &k_rows0))
+    if (!PyArg_ParseTuple(args, "O!nnOnO", &PyTuple_Type, &ctx, &k_start, &k_stop, &rows,
+                          &k_rows0, &grid_o))
         return NULL;
-    if (PyTuple_GET_SIZE(ctx) != 30) {
+    if (PyTuple_GET_SIZE(ctx) != 40) {
         PyErr_SetString(PyExc_ValueError, "_loop.run: bad context");
         return NULL;
     }
     Ctx c;
     memset(&c, 0, sizeof c);
-    Buf bufs[20];
+    Buf bufs[40]; /* at most 25 are taken below */
     int nb = 0;
     PyObject *ret = NULL;
 #define ITEM(i) PyTuple_GET_ITEM(ctx, i)
@@ -225,6 +250,46 @@ static PyObject *run(PyObject *self, PyObject *args) {
     GET(24, n, c.HT);
     if (nz) GET(25, nz, c.ZH);
     GET(29, n, c.U_d);
+    double *grid;
+    Py_ssize_t mc;
+    {
+        Py_buffer gb;
+        if (PyObject_GetBuffer(grid_o, &gb, PyBUF_FORMAT | PyBUF_C_CONTIGUOUS) < 0) goto done;
+        bufs[nb].b = gb;
+        bufs[nb].held = 1;
+        nb++;
+        if (gb.format == NULL || strcmp(gb.format, "d") != 0 || n == 0 ||
+            gb.len % (Py_ssize_t)(9 * n * sizeof(double)) != 0) {
+            PyErr_SetString(PyExc_TypeError, "_loop.run: the reference grid must be (3, m, 3, n)");
+            goto done;
+        }
+        grid = (double *)gb.buf;
+        mc = gb.len / (Py_ssize_t)(9 * n * sizeof(double));
+    }
+    if (k_start < k_rows0 || k_stop > k_rows0 + mc ||
+        (rows != Py_None && (!PyList_Check(rows) || PyList_GET_SIZE(rows) != mc))) {
+        PyErr_SetString(PyExc_ValueError, "_loop.run: steps outside the reference chunk");
+        goto done;
+    }
+    /* 30 law kind, 31 rnea, 32 model, 33 data of the law, 34 Kp, 35 Kd, 36 B̂ or None,
+     * 37 F̂c, 38 a_des buffer, 39 the stages' measured-velocity arrays */
+    c.law_kind = (int)PyLong_AsLong(ITEM(30));
+    if (PyErr_Occurred()) goto done;
+    if (c.law_kind == 1) {
+        c.rnea = ITEM(31);
+        c.cmodel = ITEM(32);
+        c.cdata = ITEM(33);
+        c.A = ITEM(38);
+        c.mvs = ITEM(39);
+        GETW(34, n, c.kp, 0);
+        GETW(35, n, c.kd, 0);
+        c.ff = ITEM(36) != Py_None;
+        if (c.ff) {
+            GETW(36, n, c.ffb, 0);
+            GETW(37, n, c.ffc, 0);
+        }
+        GET(38, n, c.A_d);
+    }
     {
         PyObject *rec = ITEM(26);
         if (!PyTuple_Check(rec) || PyTuple_GET_SIZE(rec) != 9) {
@@ -270,27 +335,36 @@ static PyObject *run(PyObject *self, PyObject *args) {
     }
 
     {
-        double *K = PyMem_Malloc((size_t)(4 * nx + 4 * n + 3 * n + 1) * sizeof(double));
+        double *K = PyMem_Malloc((size_t)(4 * nx + 4 * n + 1) * sizeof(double));
         if (K == NULL) {
             PyErr_NoMemory();
             goto done;
         }
-        double *tau = K + 4 * nx;       /* 4 stages × n */
-        double *a1 = tau + 4 * n;       /* unused slot kept for clarity */
-        double *r3 = a1;                /* r, rd, rdd of stage 1 (3 n) */
+        double *tau = K + 4 * nx; /* the law's torque at the 4 stages, 4 × n */
         double h2 = 0.5 * c.dt, dt6 = c.dt / 6.0, dt = c.dt;
         Py_ssize_t k = k_start;
         int code = 0;
         for (; k < k_stop; k++) {
             double t = (double)k * dt;
-            PyObject *row = PyList_GET_ITEM(rows, k - k_rows0);
-            if (!PyTuple_Check(row) || PyTuple_GET_SIZE(row) != 3) {
-                PyErr_SetString(PyExc_TypeError, "_loop.run: bad reference row");
+            Py_ssize_t jr = k - k_rows0;
+            PyObject *ref1 = NULL, *ref2 = NULL, *ref4 = NULL;
+            if (rows != Py_None) {
+                PyObject *row = PyList_GET_ITEM(rows, jr);
+                if (!PyTuple_Check(row) || PyTuple_GET_SIZE(row) != 3) {
+                    PyErr_SetString(PyExc_TypeError, "_loop.run: bad reference row");
+                    PyMem_Free(K);
+                    goto done;
+                }
+                ref1 = PyTuple_GET_ITEM(row, 0);
+                ref2 = PyTuple_GET_ITEM(row, 1);
+                ref4 = PyTuple_GET_ITEM(row, 2);
+            } else if (c.law_kind != 1) {
+                PyErr_SetString(PyExc_ValueError, "_loop.run: a Python law needs the rows");
                 PyMem_Free(K);
                 goto done;
             }
-            PyObject *ref1 = PyTuple_GET_ITEM(row, 0), *ref2 = PyTuple_GET_ITEM(row, 1),
-                     *ref4 = PyTuple_GET_ITEM(row, 2);
+            const double *rv1 = grid + (0 * mc + jr) * 3 * n, *rv2 = grid + (1 * mc + jr) * 3 * n,
+                         *rv4 = grid + (2 * mc + jr) * 3 * n;
             double *X = c.X;
             int sampled = c.m > 0;
             if (sampled && k % c.m == 0) {
@@ -298,7 +372,7 @@ static PyObject *run(PyObject *self, PyObject *args) {
                     for (Py_ssize_t i = 0; i < nz; i++) X[n2 + i] = X[n2 + i] + c.Ts * c.ZH[i];
                 }
                 memcpy(c.S, X, (size_t)nx * sizeof(double));
-                if (law(&c, 0, t, k, ref1, c.HT, c.ZH) < 0) {
+                if (law(&c, 0, t, k, ref1, rv1, c.HT, c.ZH) < 0) {
                     PyMem_Free(K);
                     goto done;
                 }
@@ -309,7 +383,7 @@ static PyObject *run(PyObject *self, PyObject *args) {
             if (sampled) {
                 memcpy(tau, c.HT, (size_t)n * sizeof(double));
                 for (Py_ssize_t i = 0; i < nz; i++) k1[n2 + i] = 0.0;
-            } else if (law(&c, 0, t, k, ref1, tau, k1 + n2) < 0) {
+            } else if (law(&c, 0, t, k, ref1, rv1, tau, k1 + n2) < 0) {
                 PyMem_Free(K);
                 goto done;
             }
@@ -320,16 +394,12 @@ static PyObject *run(PyObject *self, PyObject *args) {
             }
             if (k % c.every == 0) {
                 long long ri = c.rec_k[0];
-                if (ref_values(ref1, n, r3, r3 + n, r3 + 2 * n, c.asarray) < 0) {
-                    PyMem_Free(K);
-                    goto done;
-                }
                 c.rt[ri] = t;
                 memcpy(c.rx + ri * nx, X, (size_t)nx * sizeof(double));
                 memcpy(c.ra + ri * n, k1 + n, (size_t)n * sizeof(double));
-                memcpy(c.rr + ri * n, r3, (size_t)n * sizeof(double));
-                memcpy(c.rrd + ri * n, r3 + n, (size_t)n * sizeof(double));
-                memcpy(c.rrdd + ri * n, r3 + 2 * n, (size_t)n * sizeof(double));
+                memcpy(c.rr + ri * n, rv1, (size_t)n * sizeof(double));
+                memcpy(c.rrd + ri * n, rv1 + n, (size_t)n * sizeof(double));
+                memcpy(c.rrdd + ri * n, rv1 + 2 * n, (size_t)n * sizeof(double));
                 memcpy(c.rtau + ri * n, tau, (size_t)n * sizeof(double));
                 if (c.rec_vm) memcpy(c.rvm + ri * n, c.VM, (size_t)n * sizeof(double));
                 c.rec_k[0] = ri + 1;
@@ -343,6 +413,7 @@ static PyObject *run(PyObject *self, PyObject *args) {
                 double ts[4] = {t, t + h2, t + h2, t + dt};
                 double cs[4] = {0.0, h2, h2, dt};
                 PyObject *refs[4] = {ref1, ref2, ref2, ref4};
+                const double *rvs[4] = {rv1, rv2, rv2, rv4};
                 for (int j = 1; j < 4; j++) {
                     double *kp = K + (j - 1) * nx, *kj = K + j * nx, *xs = c.S + j * nx;
                     double cj = cs[j];
@@ -351,7 +422,7 @@ static PyObject *run(PyObject *self, PyObject *args) {
                     if (sampled) {
                         memcpy(tj, c.HT, (size_t)n * sizeof(double));
                         for (Py_ssize_t i = 0; i < nz; i++) kj[n2 + i] = 0.0;
-                    } else if (law(&c, j, ts[j], k, refs[j], tj, kj + n2) < 0) {
+                    } else if (law(&c, j, ts[j], k, refs[j], rvs[j], tj, kj + n2) < 0) {
                         PyMem_Free(K);
                         goto done;
                     }

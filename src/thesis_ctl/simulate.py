@@ -55,7 +55,8 @@ import pinocchio as pin
 
 from thesis_ctl import _native
 from thesis_ctl import plant as _plant
-from thesis_ctl.controllers.base import Controller, Measurement
+from thesis_ctl.controllers.base import Controller, FrictionFeedforward, Measurement
+from thesis_ctl.controllers.classic import ComputedTorque
 from thesis_ctl.errors import ConfigError, SimulationDiverged
 from thesis_ctl.measurement import MeasurementModel, Sensor
 from thesis_ctl.result import Divergence, SimulationResult
@@ -351,6 +352,7 @@ def simulate(
             ) from exc
     except SimulationDiverged as exc:
         _record_saturation(sim, meta)  # plant hook
+        meta["loop"] = sim.loop
         meta["wall_time"] = time.perf_counter() - t_wall
         exc.result = rec.result(controller, meta, theta_star, Divergence(exc.t, exc.cause))
         if raise_on_divergence:
@@ -359,6 +361,7 @@ def simulate(
     finally:
         report(None)
     _record_saturation(sim, meta)  # plant hook
+    meta["loop"] = sim.loop
     meta["wall_time"] = time.perf_counter() - t_wall
     return rec.result(controller, meta, theta_star)
 
@@ -509,6 +512,9 @@ class _Loop:
         self._r0 = self._r1 = None
         # plant hook: set by thesis_ctl.plant.attach (which may also replace self.calc and
         # self.plant_acceleration)
+        #: which loop stepped the run: "python", "compiled" (thesis_ctl._native), or
+        #: "compiled, computed torque inline" (the law evaluated in the compiled loop too)
+        self.loop = "solve_ivp"
         self.friction = None  # _plant.JointFriction when the plant has friction
         self.saturation = None  # _plant.TorqueSaturation with torque_limits
 
@@ -805,7 +811,7 @@ class _StageReferences:
     ``k * dt + dt`` (the last is not always the next step's ``(k + 1) * dt``: both are kept).
     """
 
-    def __init__(self, sim: _Loop, n_steps: int, dt: float, chunk: int = 512):
+    def __init__(self, sim: _Loop, n_steps: int, dt: float, chunk: int = 512, rows: bool = True):
         self.sim = sim
         self.ref = sim.ref
         self.n = sim.n
@@ -815,12 +821,20 @@ class _StageReferences:
         self.k0 = 0
         self.k1 = 0
         self.rows: list = []
+        #: the chunk as one read-only float array (3, m, 3, n): stage time × step × (r, ṙ, r̈)
+        self.grid = np.zeros((3, 0, 3, sim.n))
+        #: whether ``rows`` (the tuples of arrays a Python law receives) are built per chunk
+        self.with_rows = rows
         self.vector = isinstance(self.ref, Reference) and getattr(self.ref, "n", None) == sim.n
 
     def at(self, k: int):
         """The three stage references of step k (read-only arrays)."""
         if not self.k0 <= k < self.k1:
             self._fill(k)
+        if not self.with_rows:
+            g = self.grid
+            j = k - self.k0
+            return (tuple(g[0, j]), tuple(g[1, j]), tuple(g[2, j]))
         return self.rows[k - self.k0]
 
     def _fill(self, k0: int) -> None:
@@ -835,7 +849,9 @@ class _StageReferences:
             grid = np.array([np.stack(self.sim.reference(float(t))) for t in times])
         grid.flags.writeable = False
         g = grid.reshape(3, m, 3, self.n)
-        self.rows = [(tuple(g[0, j]), tuple(g[1, j]), tuple(g[2, j])) for j in range(m)]
+        self.grid = g
+        if self.with_rows:
+            self.rows = [(tuple(g[0, j]), tuple(g[1, j]), tuple(g[2, j])) for j in range(m)]
         self.k0, self.k1 = k0, k1
 
 
@@ -849,6 +865,7 @@ def _run_fixed(
     if native is not None:
         _run_native(native, sim, x, n_steps, dt, every, rec, method, report, sampling)
         return
+    sim.loop = "python"
     stage = sim.stage
     verify = sim.monitor.verify
     add = rec.add
@@ -923,11 +940,51 @@ def _native_loop(sim: _Loop, method, payload_change, rec):
     if stage is not _Loop.stage and stage is not _Loop.held_stage:
         return None
     pa = sim.plant_acceleration
-    if getattr(pa, "__func__", None) is not _Loop.plant_acceleration and getattr(
-        pa, "damping", None
-    ) is None:
+    if (
+        getattr(pa, "__func__", None) is not _Loop.plant_acceleration
+        and getattr(pa, "damping", None) is None
+    ):
         return None
     return _native.load()
+
+
+def _native_law(sim: _Loop, meas) -> tuple:
+    """The compiled loop's law: (0, ...) calls ``sim.calc``; (1, rnea, model, data, K_p, K_d, B̂,
+    F̂_c, buffer, measured velocities) evaluates computed torque, with its friction feedforward if
+    installed, in the loop itself (the operations of :meth:`ComputedTorque.calc`, in order)."""
+    generic = (0, None, None, None, None, None, None, None, None, None)
+    calc: Any = sim.calc
+    law = sim.law
+    ff_b: np.ndarray | None
+    ff_c: np.ndarray | None
+    if type(law) is not ComputedTorque or not sim.sensor.with_v:
+        return generic
+    if isinstance(calc, FrictionFeedforward) and calc.law is law:
+        if calc._calc is not ComputedTorque.calc:
+            return generic
+        ff_b, ff_c = (np.ascontiguousarray(a, dtype=float) for a in (calc.b, calc.fc))
+    elif getattr(calc, "__func__", None) is ComputedTorque.calc and calc.__self__ is law:
+        ff_b = ff_c = None
+    else:
+        return generic
+    kp, kd = (np.ascontiguousarray(law._kp, dtype=float), np.ascontiguousarray(law._kd, float))
+    n = sim.n
+    if kp.shape != (n,) or kd.shape != (n,):
+        return generic
+    if ff_b is not None and (ff_b.shape != (n,) or ff_c is None or ff_c.shape != (n,)):
+        return generic
+    return (
+        1,
+        pin.rnea,
+        law.robot.model,
+        law.robot.data,
+        kp,
+        kd,
+        ff_b,
+        ff_c,
+        np.zeros(n),
+        tuple(m.v for m in meas),
+    )
 
 
 def _run_native(mod, sim: _Loop, x, n_steps, dt, every, rec, method, report, sampling):
@@ -936,7 +993,7 @@ def _run_native(mod, sim: _Loop, x, n_steps, dt, every, rec, method, report, sam
     n, nz, n2 = sim.n, sim.law.nz, sim.n2
     nx = n2 + nz
     sensor = sim.sensor
-    pa = sim.plant_acceleration
+    pa: Any = sim.plant_acceleration
     damping = None if getattr(pa, "__func__", None) is _Loop.plant_acceleration else pa.damping
     X = np.array(x, dtype=float)
     S = np.zeros((4, nx))
@@ -987,8 +1044,12 @@ def _run_native(mod, sim: _Loop, x, n_steps, dt, every, rec, method, report, sam
         rec_k,
         0 if noise is None else len(noise),
         U,
+        *_native_law(sim, meas),
     )
-    refs = _StageReferences(sim, n_steps, dt)
+    sim.loop = "compiled" + (", computed torque inline" if ctx[30] == 1 else "")
+
+    inline = ctx[30] == 1
+    refs = _StageReferences(sim, n_steps, dt, rows=not inline)
     run = mod.run
     verify = sim.monitor.verify
     k = 0
@@ -997,7 +1058,7 @@ def _run_native(mod, sim: _Loop, x, n_steps, dt, every, rec, method, report, sam
             refs.at(k)
             stop = k + 1 if (k & 255) == 0 else (k | 255) + 1
             stop = min(stop, refs.k1, n_steps)
-            k, code = run(ctx, k, stop, refs.rows, refs.k0)
+            k, code = run(ctx, k, stop, None if inline else refs.rows, refs.k0, refs.grid)
             j = k - 1
             if code:
                 t = j * dt
