@@ -138,14 +138,17 @@ CASES = [
         {"method": "euler", "record_every": 7},
         "compiled, computed torque inline",
     ),
-    ("panda", "berghuis", {}, "compiled"),
+    ("panda", "berghuis", {}, "compiled, berghuis inline"),
+    ("ur5", "berghuis", {"control_period": 2e-3}, "compiled, berghuis inline"),
+    ("ur5", "berghuis", {"parameterization": "standard"}, "compiled, berghuis inline"),
+    ("thesis_2dof_vertical", "berghuis", {"parameterization": "auto"}, "compiled"),
     ("panda", "whitcomb", {"control_period": 2e-3}, "compiled"),
     ("thesis_2dof_vertical", "whitcomb", {"method": "euler"}, "compiled"),
     (
         "thesis_2dof_vertical",
         "berghuis",
         {"measurement": MeasurementModel(velocity_noise=0.02, velocity_noise_bandwidth=50.0)},
-        "compiled",
+        "compiled, berghuis inline",
     ),
     (
         "thesis_2dof_vertical",
@@ -177,6 +180,8 @@ def test_compiled_loop_is_bit_identical(monkeypatch, arm, law, kw, loop):
     plant = _arm(arm)
     kw = {"duration": 0.25, **kw}
     extra = {"parameterization": "base"} if law in ("berghuis", "whitcomb") else {}
+    if "parameterization" in kw:
+        extra = {"parameterization": kw.pop("parameterization")}
     py, c = _both(
         monkeypatch, plant, lambda: make(law, plant.copy(), **extra), _reference(plant), **kw
     )

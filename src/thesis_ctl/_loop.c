@@ -84,6 +84,15 @@ typedef struct {
     int law_kind, ff;
     PyObject *rnea, *cmodel, *cdata, *A, *mvs;
     double *kp, *kd, *ffb, *ffc, *A_d;
+    /* Berghuis (law_kind 2), the operations of Berghuis.calc with the Slotine–Li kernel of
+     * thesis_ctl.inertia and a base (column subset) or full parameterization; the matrix
+     * products and e·e through numpy.matmul (the same BLAS calls as the Python law) */
+    PyObject *matmul, *W, *WT, *E, *Sv, *RA1, *RA2, *RA3, *RZ;
+    double *kg, *W_d, *E_d, *Sv_d, *RA1_d, *RA2_d, *RA3_d, *known;
+    long long *idx;
+    int w_fortran; /* W's layout: that of the Python law's W (numpy's fancy index gives F) */
+    double lam0, inv_sqrt8;
+    Py_ssize_t p;
 } Ctx;
 
 static double np_sign(double x) {
@@ -114,6 +123,91 @@ static int law_ct(Ctx *c, int j, const double *rv, double *tau) {
 
 /* The law at stage j (state in S[j], its measurement meas[j]); writes tau and zdot.
  * Returns 0, or -1 with an exception set. */
+static int law_berghuis(Ctx *c, int j, const double *rv, double *tau, double *zdot) {
+    Py_ssize_t n = c->n, p = c->p, nb = 10 * n, ny = 11 * n;
+    double *xs = c->S + j * c->nx;
+    double *q = xs, *v = c->noise ? c->VM + j * n : xs + n;
+    const double *r = rv, *rd = rv + n, *rdd = rv + 2 * n;
+    double *e = c->E_d, *S = c->Sv_d;
+    for (Py_ssize_t i = 0; i < n; i++) e[i] = q[i] - r[i];
+    /* norm(e) = math.sqrt(float(e @ e)) */
+    PyObject *ee = PyObject_CallFunctionObjArgs(c->matmul, c->E, c->E, NULL);
+    if (ee == NULL) return -1;
+    double e2 = PyFloat_AsDouble(ee);
+    Py_DECREF(ee);
+    if (e2 == -1.0 && PyErr_Occurred()) return -1;
+    if (e2 < 0.0) {
+        PyErr_SetString(PyExc_ValueError, "math domain error");
+        return -1;
+    }
+    double lam = c->lam0 / (1.0 + sqrt(e2));
+    /* w = v − λe; the kernel's arguments (w + ṙ)/√8·, r̈/2, (w − ṙ)/2 */
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double w = v[i] - lam * e[i];
+        c->RA1_d[i] = (w + rd[i]) * c->inv_sqrt8;
+        c->RA2_d[i] = 0.5 * rdd[i];
+        c->RA3_d[i] = 0.5 * (w - rd[i]);
+    }
+    PyObject *qo = PyTuple_GET_ITEM(c->qs, j);
+    PyObject *Y1 =
+        PyObject_CallFunctionObjArgs(c->rnea, c->cmodel, c->cdata, qo, c->RA1, c->RA2, NULL);
+    if (Y1 == NULL) return -1;
+    PyObject *Y2 =
+        PyObject_CallFunctionObjArgs(c->rnea, c->cmodel, c->cdata, qo, c->RA3, c->RZ, NULL);
+    if (Y2 == NULL) {
+        Py_DECREF(Y1);
+        return -1;
+    }
+    Buf b1, b2;
+    int rc = -1;
+    if (get_buf(Y1, n * nb, &b1, 0) == 0) {
+        if (get_buf(Y2, n * nb, &b2, 0) == 0) {
+            const double *y1 = D(b1), *y2 = D(b2);
+            /* W = Y[:, idx] (or Y) with Y = [2 Y1 − Y2, diag(r̈)] */
+            for (Py_ssize_t i = 0; i < n; i++) {
+                for (Py_ssize_t k = 0; k < p; k++) {
+                    Py_ssize_t col = c->idx ? (Py_ssize_t)c->idx[k] : k;
+                    double y;
+                    if (col < nb)
+                        y = 2.0 * y1[i * nb + col] - y2[i * nb + col];
+                    else
+                        y = (col - nb == i) ? rdd[i] : 0.0;
+                    c->W_d[c->w_fortran ? k * n + i : i * p + k] = y;
+                }
+            }
+            (void)ny;
+            rc = 0;
+            rel(&b2);
+        }
+        rel(&b1);
+    }
+    Py_DECREF(Y1);
+    Py_DECREF(Y2);
+    if (rc < 0) return -1;
+    /* τ = W θ̂ + τ_known − K1 e − K2 ė */
+    PyObject *Wz = PyObject_CallFunctionObjArgs(c->matmul, c->W, PyTuple_GET_ITEM(c->zs, j), NULL);
+    if (Wz == NULL) return -1;
+    rc = copy_values(Wz, n, tau, c->asarray);
+    Py_DECREF(Wz);
+    if (rc < 0) return -1;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double ed = v[i] - rd[i];
+        tau[i] = ((tau[i] + c->known[i]) - c->kp[i] * e[i]) - c->kd[i] * ed;
+        S[i] = ed + lam * e[i];
+    }
+    /* ż = −k_g (Wᵀ (ė + λe)) */
+    PyObject *WS = PyObject_CallFunctionObjArgs(c->matmul, c->WT, c->Sv, NULL);
+    if (WS == NULL) return -1;
+    rc = copy_values(WS, p, zdot, c->asarray);
+    Py_DECREF(WS);
+    if (rc < 0) return -1;
+    for (Py_ssize_t k = 0; k < p; k++) zdot[k] = (-c->kg[k]) * zdot[k];
+    if (c->ff)
+        for (Py_ssize_t i = 0; i < n; i++)
+            tau[i] = (tau[i] + c->ffb[i] * rd[i]) + c->ffc[i] * np_sign(rd[i]);
+    return 0;
+}
+
 static int law(Ctx *c, int j, double t, Py_ssize_t k, PyObject *ref, const double *rv,
                double *tau, double *zdot) {
     Py_ssize_t n = c->n;
@@ -124,6 +218,7 @@ static int law(Ctx *c, int j, double t, Py_ssize_t k, PyObject *ref, const doubl
         for (Py_ssize_t i = 0; i < n; i++) vm[i] = v[i] + w[i];
     }
     if (c->law_kind == 1) return law_ct(c, j, rv, tau);
+    if (c->law_kind == 2) return law_berghuis(c, j, rv, tau, zdot);
     PyObject *tobj = PyFloat_FromDouble(t);
     if (tobj == NULL) return -1;
     PyObject *res = PyObject_CallFunctionObjArgs(c->calc, tobj, PyTuple_GET_ITEM(c->zs, j),
@@ -194,13 +289,13 @@ static PyObject *run(PyObject *self, PyObject *args) {
     if (!PyArg_ParseTuple(args, "O!nnOnO", &PyTuple_Type, &ctx, &k_start, &k_stop, &rows,
                           &k_rows0, &grid_o))
         return NULL;
-    if (PyTuple_GET_SIZE(ctx) != 40) {
+    if (PyTuple_GET_SIZE(ctx) != 56) {
         PyErr_SetString(PyExc_ValueError, "_loop.run: bad context");
         return NULL;
     }
     Ctx c;
     memset(&c, 0, sizeof c);
-    Buf bufs[40]; /* at most 25 are taken below */
+    Buf bufs[48]; /* at most 37 are taken below */
     int nb = 0;
     PyObject *ret = NULL;
 #define ITEM(i) PyTuple_GET_ITEM(ctx, i)
@@ -289,6 +384,72 @@ static PyObject *run(PyObject *self, PyObject *args) {
             GETW(37, n, c.ffc, 0);
         }
         GET(38, n, c.A_d);
+    } else if (c.law_kind == 2) {
+        /* 31 computeJointTorqueRegressor, 32 model, 33 data, 34 K1, 35 K2, 36 B̂ or None,
+         * 37 F̂c, 39 measured velocities, 40 k_g, 41 λ0, 42 column indices (int64) or None,
+         * 43 W (n × p), 44 Wᵀ (its view), 45 numpy.matmul, 46 e, 47 S, 48–50 the kernel's
+         * argument buffers, 51 zeros, 52 τ_known, 53 1/√8, 54 p, 55 W in Fortran order */
+        c.rnea = ITEM(31);
+        c.cmodel = ITEM(32);
+        c.cdata = ITEM(33);
+        c.mvs = ITEM(39);
+        c.p = PyLong_AsSsize_t(ITEM(54));
+        c.lam0 = PyFloat_AsDouble(ITEM(41));
+        c.inv_sqrt8 = PyFloat_AsDouble(ITEM(53));
+        if (PyErr_Occurred()) goto done;
+        if (c.p != nz) {
+            PyErr_SetString(PyExc_ValueError, "_loop.run: Berghuis's state is θ̂ (p = nz)");
+            goto done;
+        }
+        GETW(34, n, c.kp, 0);
+        GETW(35, n, c.kd, 0);
+        c.ff = ITEM(36) != Py_None;
+        if (c.ff) {
+            GETW(36, n, c.ffb, 0);
+            GETW(37, n, c.ffc, 0);
+        }
+        GETW(40, c.p, c.kg, 0);
+        if (ITEM(42) != Py_None) {
+            Py_buffer ib;
+            if (PyObject_GetBuffer(ITEM(42), &ib, PyBUF_FORMAT | PyBUF_C_CONTIGUOUS) < 0)
+                goto done;
+            bufs[nb].b = ib;
+            bufs[nb].held = 1;
+            nb++;
+            if (ib.len != (Py_ssize_t)(c.p * 8) || ib.itemsize != 8 || ib.format == NULL ||
+                (strcmp(ib.format, "q") != 0 && strcmp(ib.format, "l") != 0)) {
+                PyErr_SetString(PyExc_TypeError, "_loop.run: column indices must be int64[p]");
+                goto done;
+            }
+            c.idx = (long long *)ib.buf;
+            for (Py_ssize_t k = 0; k < c.p; k++)
+                if (c.idx[k] < 0 || c.idx[k] >= 11 * n) {
+                    PyErr_SetString(PyExc_ValueError, "_loop.run: column index out of range");
+                    goto done;
+                }
+        } else if (c.p != 11 * n) {
+            PyErr_SetString(PyExc_ValueError, "_loop.run: a full parameterization has 11 n");
+            goto done;
+        }
+        c.W = ITEM(43);
+        c.WT = ITEM(44);
+        c.matmul = ITEM(45);
+        c.E = ITEM(46);
+        c.Sv = ITEM(47);
+        c.RA1 = ITEM(48);
+        c.RA2 = ITEM(49);
+        c.RA3 = ITEM(50);
+        c.RZ = ITEM(51);
+        c.w_fortran = PyObject_IsTrue(ITEM(55));
+        if (c.w_fortran < 0) goto done;
+        /* the buffer written: W itself (C order) or its transpose, C-contiguous (F order) */
+        GET(c.w_fortran ? 44 : 43, n * c.p, c.W_d);
+        GET(46, n, c.E_d);
+        GET(47, n, c.Sv_d);
+        GET(48, n, c.RA1_d);
+        GET(49, n, c.RA2_d);
+        GET(50, n, c.RA3_d);
+        GETW(52, n, c.known, 0);
     }
     {
         PyObject *rec = ITEM(26);
@@ -358,7 +519,7 @@ static PyObject *run(PyObject *self, PyObject *args) {
                 ref1 = PyTuple_GET_ITEM(row, 0);
                 ref2 = PyTuple_GET_ITEM(row, 1);
                 ref4 = PyTuple_GET_ITEM(row, 2);
-            } else if (c.law_kind != 1) {
+            } else if (c.law_kind == 0) {
                 PyErr_SetString(PyExc_ValueError, "_loop.run: a Python law needs the rows");
                 PyMem_Free(K);
                 goto done;

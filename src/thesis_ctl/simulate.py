@@ -56,9 +56,12 @@ import pinocchio as pin
 from thesis_ctl import _native
 from thesis_ctl import plant as _plant
 from thesis_ctl.controllers.base import Controller, FrictionFeedforward, Measurement
+from thesis_ctl.controllers.berghuis import Berghuis
 from thesis_ctl.controllers.classic import ComputedTorque
 from thesis_ctl.errors import ConfigError, SimulationDiverged
+from thesis_ctl.inertia import _INV_SQRT8
 from thesis_ctl.measurement import MeasurementModel, Sensor
+from thesis_ctl.parameters import BaseParameterization, StandardParameterization
 from thesis_ctl.result import Divergence, SimulationResult
 from thesis_ctl.robot import Robot
 from thesis_ctl.trajectories import Reference
@@ -948,42 +951,114 @@ def _native_loop(sim: _Loop, method, payload_change, rec):
     return _native.load()
 
 
-def _native_law(sim: _Loop, meas) -> tuple:
-    """The compiled loop's law: (0, ...) calls ``sim.calc``; (1, rnea, model, data, K_p, K_d, B̂,
-    F̂_c, buffer, measured velocities) evaluates computed torque, with its friction feedforward if
-    installed, in the loop itself (the operations of :meth:`ComputedTorque.calc`, in order)."""
-    generic = (0, None, None, None, None, None, None, None, None, None)
-    calc: Any = sim.calc
-    law = sim.law
-    ff_b: np.ndarray | None
-    ff_c: np.ndarray | None
-    if type(law) is not ComputedTorque or not sim.sensor.with_v:
-        return generic
+_NO_LAW = (None,) * 24  # items 31–54 of the compiled loop's context, unused by kind 0
+
+
+def _law_method(calc: Any, law: Controller, cls: type):
+    """(B̂, F̂_c) if ``calc`` is ``cls.calc`` of ``law`` with its friction feedforward, (None,
+    None) if it is ``cls.calc`` alone, else False (wrapped otherwise, e.g. by a saturation)."""
     if isinstance(calc, FrictionFeedforward) and calc.law is law:
-        if calc._calc is not ComputedTorque.calc:
-            return generic
-        ff_b, ff_c = (np.ascontiguousarray(a, dtype=float) for a in (calc.b, calc.fc))
-    elif getattr(calc, "__func__", None) is ComputedTorque.calc and calc.__self__ is law:
-        ff_b = ff_c = None
-    else:
-        return generic
-    kp, kd = (np.ascontiguousarray(law._kp, dtype=float), np.ascontiguousarray(law._kd, float))
+        if calc._calc is not cls.calc:
+            return False
+        return tuple(np.ascontiguousarray(a, dtype=float) for a in (calc.b, calc.fc))
+    if getattr(calc, "__func__", None) is cls.calc and calc.__self__ is law:
+        return (None, None)
+    return False
+
+
+def _native_law(sim: _Loop, meas) -> tuple:
+    """The compiled loop's law, as items 30–54 of its context: kind 0 calls ``sim.calc``; kind 1
+    evaluates computed torque and kind 2 Berghuis's law (base or full parameterization) in the
+    loop itself — the operations of :meth:`ComputedTorque.calc` / :meth:`Berghuis.calc` and of
+    :func:`thesis_ctl.inertia.slotine_li_kernel`, in order, with the friction feedforward if
+    installed; Pinocchio and the matrix products through the same Python calls."""
+    generic = (0, *_NO_LAW, False)
+    law = sim.law
     n = sim.n
-    if kp.shape != (n,) or kd.shape != (n,):
+    if not sim.sensor.with_v:
         return generic
-    if ff_b is not None and (ff_b.shape != (n,) or ff_c is None or ff_c.shape != (n,)):
-        return generic
+    kind = type(law)
+    if kind is ComputedTorque:
+        ff = _law_method(sim.calc, law, ComputedTorque)
+        if ff is False:
+            return generic
+        kp, kd = (np.ascontiguousarray(g, dtype=float) for g in (law._kp, law._kd))
+        if kp.shape != (n,) or kd.shape != (n,):
+            return generic
+        head = (1, pin.rnea, law.robot.model, law.robot.data, kp, kd, *ff, np.zeros(n))
+        return (*head, tuple(m.v for m in meas), *(None,) * 15, False)
+    if kind is Berghuis:
+        return _native_berghuis(sim, law, meas) or generic
+    return generic
+
+
+def _native_berghuis(sim: _Loop, law: Any, meas) -> tuple | None:
+    ff = _law_method(sim.calc, law, Berghuis)
+    if ff is False:
+        return None
+    n, p = sim.n, law.p
+    param = law.param
+    if type(param) is BaseParameterization:
+        idx = np.ascontiguousarray(param.idx, dtype=np.int64)
+        if idx.shape != (p,):
+            return None
+    elif type(param) is StandardParameterization:
+        idx = None
+        if p != 11 * n:
+            return None
+    else:
+        return None
+    if "regress" in vars(param) or param.robot.model.nv != n or param.robot.model.nq != n:
+        return None
+    k1, k2, kg = (np.ascontiguousarray(g, dtype=float) for g in (law._k1, law._k2, law._kg))
+    if k1.shape != (n,) or k2.shape != (n,) or kg.shape != (p,):
+        return None
+    known = np.ascontiguousarray(param._zero, dtype=float)
+    if known.shape != (n,):
+        return None
+    model, data = param.robot.model, param.robot.data
+    zero = np.zeros(n)
+    Y = pin.computeJointTorqueRegressor(model, data, pin.neutral(model), zero, zero)
+    if not (Y.dtype == np.float64 and Y.flags.c_contiguous and Y.shape == (n, 10 * n)):
+        return None
+    # W in the memory order of the Python law's (numpy's fancy index Y[:, idx] gives Fortran
+    # order, Y itself C order): W θ̂ and Wᵀ S are then the same BLAS calls
+    W0 = param.regress(zero, zero, zero, zero)[0]
+    if W0.shape != (n, p) or W0.dtype != np.float64:
+        return None
+    if W0.flags.c_contiguous:
+        fortran = False
+    elif W0.flags.f_contiguous:
+        fortran = True
+    else:
+        return None
+    W = np.zeros((n, p), order="F" if fortran else "C")
     return (
-        1,
-        pin.rnea,
-        law.robot.model,
-        law.robot.data,
-        kp,
-        kd,
-        ff_b,
-        ff_c,
-        np.zeros(n),
+        2,
+        pin.computeJointTorqueRegressor,
+        model,
+        data,
+        k1,
+        k2,
+        *ff,
+        None,
         tuple(m.v for m in meas),
+        kg,
+        float(law._lam0),
+        idx,
+        W,
+        W.T,
+        np.matmul,
+        np.zeros(n),
+        np.zeros(n),
+        np.zeros(n),
+        np.zeros(n),
+        np.zeros(n),
+        np.zeros(n),
+        known,
+        float(_INV_SQRT8),
+        int(p),
+        fortran,
     )
 
 
@@ -1046,9 +1121,9 @@ def _run_native(mod, sim: _Loop, x, n_steps, dt, every, rec, method, report, sam
         U,
         *_native_law(sim, meas),
     )
-    sim.loop = "compiled" + (", computed torque inline" if ctx[30] == 1 else "")
+    sim.loop = "compiled" + {0: "", 1: ", computed torque inline", 2: ", berghuis inline"}[ctx[30]]
 
-    inline = ctx[30] == 1
+    inline = ctx[30] != 0
     refs = _StageReferences(sim, n_steps, dt, rows=not inline)
     run = mod.run
     verify = sim.monitor.verify
