@@ -954,7 +954,7 @@ def _native_loop(sim: _Loop, method, payload_change, rec):
 _NO_LAW = (None,) * 24  # items 31–54 of the compiled loop's context, unused by kind 0
 
 
-def _law_method(calc: Any, law: Controller, cls: type):
+def _law_method(calc: Any, law: Controller, cls: Any):
     """(B̂, F̂_c) if ``calc`` is ``cls.calc`` of ``law`` with its friction feedforward, (None,
     None) if it is ``cls.calc`` alone, else False (wrapped otherwise, e.g. by a saturation)."""
     if isinstance(calc, FrictionFeedforward) and calc.law is law:
