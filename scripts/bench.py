@@ -24,7 +24,13 @@ Adaptive laws use the base (minimal) parameterization by default (Pinocchio's re
 floor is Pinocchio calls on every arm; ``--parameterization auto`` uses the thesis's hand
 regressors on the thesis arms instead (their floor then counts only the ABA calls).
 
-No timing is asserted anywhere: the machine is shared and noisy; read the ratios.
+No timing is asserted anywhere: the machine is shared and noisy; read the ratios. The last lines
+compare the issue's targets (sampled computed torque ≤ 1.0 × MuJoCo and ≤ 1.8 × its floor,
+Berghuis on the 7-DOF Panda ≤ 2.5 × its floor) with what was measured.
+
+The framework runs the compiled loop (``thesis_ctl._native``) when it is available;
+``--python-loop`` times the Python loop instead (``THESIS_CTL_NATIVE=0``: the same numbers, bit
+for bit).
 
 Example::
 
@@ -48,6 +54,7 @@ import numpy as np
 import pinocchio as pin
 
 import thesis_ctl
+from thesis_ctl import _native
 from thesis_ctl.controllers import REGISTRY, make
 from thesis_ctl.controllers.adaptive import AdaptiveController
 from thesis_ctl.trajectories import make_reference, thesis_default_letters
@@ -307,7 +314,14 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--mujoco", action="store_true", help="also time computed torque in MuJoCo on the Panda"
     )
+    parser.add_argument(
+        "--python-loop",
+        action="store_true",
+        help="time the Python loop (THESIS_CTL_NATIVE=0), not the compiled one",
+    )
     args = parser.parse_args(argv)
+    if args.python_loop:
+        os.environ["THESIS_CTL_NATIVE"] = "0"
 
     duration = args.duration or (0.5 if args.quick else 2.0)
     repeats = args.repeats or (3 if args.quick else 5)
@@ -320,6 +334,7 @@ def main(argv=None) -> int:
         f"load average {load_start[0]:.2f} on {os.cpu_count()} CPUs (other processes distort "
         "µs; the ratios are taken back to back)"
     )
+    print(f"closed loop: {_native.status()}")
     print(
         f"thesis_ctl closed-loop benchmark: RK4, dt = {dt * 1e3:g} ms, {duration:g} s simulated "
         f"per repeat, median of {repeats} repeats; adaptive laws: {args.parameterization} "
@@ -343,6 +358,7 @@ def main(argv=None) -> int:
             fw, fl, ratios = [], [], []
             steps = 0
             diverged = None
+            loop = None
             for _ in range(repeats):
                 t0 = time.perf_counter()
                 res = run(plant, controller, reference, duration, dt)
@@ -350,6 +366,7 @@ def main(argv=None) -> int:
                 steps = max(len(res.t) - 1, 1)
                 if res.divergence is not None:
                     diverged = res.divergence.to_dict()
+                loop = res.meta.get("loop")
                 us = elapsed / steps * 1e6
                 floor_us = time_replay(
                     replay, repeats=max(200, min(2000, 20000 // max(len(replay), 1)))
@@ -371,9 +388,12 @@ def main(argv=None) -> int:
                 "pinocchio_calls_per_step": per_step,
                 "steps": steps,
                 "diverged": diverged,
+                "loop": loop,
             }
             rows.append(row)
             flag = "  (diverged at t = {:.3g} s)".format(diverged["t"]) if diverged else ""
+            if loop and loop != "compiled":
+                flag += f"  [{loop.removeprefix('compiled, ')}]"
             print(
                 f"{arm:22s} {law:22s} {row['framework_us']:10.1f} {row['floor_us']:8.1f} "
                 f"{row['ratio']:6.2f}  {describe_calls(per_step)}{flag}"
@@ -469,10 +489,49 @@ def main(argv=None) -> int:
                 "model_mismatch": mismatch,
                 "final_abs_error": max_e,
             }
+    out["targets"] = targets(out)
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=2))
         print(f"\nwrote {args.json}")
     return 0
+
+
+def targets(out: dict) -> list[dict]:
+    """Print and return the issue's targets against what this run measured."""
+    rows = []
+    mj = out.get("mujoco", {})
+    sampled = out.get("sampled_ct_panda", {}).get("ideal")
+    if mj.get("us_per_step") and "ratio_sampled_over_mujoco" in mj:
+        rows.append(
+            {
+                "target": "computed torque sampled at 1 kHz (ideal Panda) ≤ 1.0 × MuJoCo",
+                "measured": mj["ratio_sampled_over_mujoco"],
+                "bound": 1.0,
+            }
+        )
+    if sampled:
+        rows.append(
+            {
+                "target": "computed torque sampled at 1 kHz (ideal Panda) ≤ 1.8 × 4 aba + 1 rnea",
+                "measured": sampled["ratio_over_floor"],
+                "bound": 1.8,
+            }
+        )
+    for row in out["rows"]:
+        if row.get("arm") == "panda" and row.get("law") == "berghuis" and "ratio" in row:
+            rows.append(
+                {
+                    "target": "berghuis, continuous, Panda (7 DOF) ≤ 2.5 × its floor",
+                    "measured": row["ratio"],
+                    "bound": 2.5,
+                }
+            )
+    if rows:
+        print("\ntargets (issue 14):")
+    for r in rows:
+        r["met"] = r["measured"] <= r["bound"]
+        print(f"  {r['target']}: {r['measured']:.2f} — {'met' if r['met'] else 'NOT met'}")
+    return rows
 
 
 def _raw(name):
