@@ -92,9 +92,8 @@ def _both(monkeypatch, plant, make_law, reference, **kw):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
             try:
-                res = simulate(
-                    plant, law, reference, theta0="half" if law.adaptive else "zero", **kw
-                )
+                args = {"theta0": "half" if law.adaptive else "zero", **kw}
+                res = simulate(plant, law, reference, **args)
             except SimulationDiverged as exc:
                 assert exc.result is not None
                 res = exc.result
@@ -157,6 +156,21 @@ CASES = [
         "compiled, computed torque inline",
     ),
     ("ur5", "canudas_nonlinear", {"record_every": 3}, "compiled"),
+    # sampled, τ = 0 at the first samples (θ̂(0) = 0, no initial error): passive steps whose
+    # energy check doubles the step through the Python held stage
+    (
+        "thesis_3dof",
+        "whitcomb",
+        {
+            "method": "euler",
+            "control_period": 1e-3,
+            "dt": 2.5e-4,
+            "duration": 0.05,
+            "parameterization": "auto",
+            "theta0": "zero",
+        },
+        "compiled",
+    ),
     ("thesis_3dof", "canudas_adaptive", {"duration": 0.1}, "compiled"),
     ("panda", "computed_torque", {"torque_limits": True}, "compiled"),
     # not the compiled loop's kind: the Python loop (the comparison still holds)

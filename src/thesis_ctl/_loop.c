@@ -5,7 +5,9 @@
  * It steps the *same* scheme as the Python loop, operation for operation:
  *
  *   - the law is the Python callable (sim.calc), called with the same arguments (time as a
- *     Python float, z, a Measurement, the stage's (r, rd, rdd) tuple);
+ *     Python float, z, a Measurement, the stage's (r, rd, rdd) tuple); or, for computed torque
+ *     and Berghuis's law (law_kind 1, 2), its calc written out here operation for operation,
+ *     with Pinocchio and numpy.matmul called through Python as the law calls them;
  *   - the plant's forward dynamics is the same pinocchio.aba callable with the same values
  *     (q, v as arrays, u = tau, or tau - b*v for light viscous damping);
  *   - every elementwise operation is the one NumPy performs, in the same order, in IEEE double
@@ -121,10 +123,10 @@ static int law_ct(Ctx *c, int j, const double *rv, double *tau) {
     return 0;
 }
 
-/* The law at stage j (state in S[j], its measurement meas[j]); writes tau and zdot.
- * Returns 0, or -1 with an exception set. */
+/* Berghuis.calc at stage j (3.3–3.4): e = q − r, λ = λ0 / (1 + ‖e‖), W = Y(q, q̇ − λe, ṙ, r̈),
+ * τ = W θ̂ + τ_known − K1 e − K2 ė, ż = −k_g Wᵀ(ė + λe) [+ the friction feedforward]. */
 static int law_berghuis(Ctx *c, int j, const double *rv, double *tau, double *zdot) {
-    Py_ssize_t n = c->n, p = c->p, nb = 10 * n, ny = 11 * n;
+    Py_ssize_t n = c->n, p = c->p, nb = 10 * n;
     double *xs = c->S + j * c->nx;
     double *q = xs, *v = c->noise ? c->VM + j * n : xs + n;
     const double *r = rv, *rd = rv + n, *rdd = rv + 2 * n;
@@ -175,7 +177,6 @@ static int law_berghuis(Ctx *c, int j, const double *rv, double *tau, double *zd
                     c->W_d[c->w_fortran ? k * n + i : i * p + k] = y;
                 }
             }
-            (void)ny;
             rc = 0;
             rel(&b2);
         }
@@ -208,6 +209,8 @@ static int law_berghuis(Ctx *c, int j, const double *rv, double *tau, double *zd
     return 0;
 }
 
+/* The law at stage j (state in S[j], its measurement meas[j]); writes tau and zdot.
+ * Returns 0, or -1 with an exception set. */
 static int law(Ctx *c, int j, double t, Py_ssize_t k, PyObject *ref, const double *rv,
                double *tau, double *zdot) {
     Py_ssize_t n = c->n;
@@ -247,21 +250,16 @@ static int law(Ctx *c, int j, double t, Py_ssize_t k, PyObject *ref, const doubl
 static int plant(Ctx *c, int j, const double *tau, double *a) {
     Py_ssize_t n = c->n;
     double *xs = c->S + j * c->nx;
-    PyObject *u_o;
-    PyObject *tmp = NULL;
     if (c->damped) {
         double *v = xs + n;
         for (Py_ssize_t i = 0; i < n; i++) c->U_d[i] = tau[i] - c->b[i] * v[i];
-        u_o = c->U;
     } else {
-        /* a fresh array holding tau (the law's own array is not kept) */
-        u_o = c->U;
+        /* the input array holds a copy of tau (the law's own array is not kept) */
         memcpy(c->U_d, tau, (size_t)n * sizeof(double));
     }
     PyObject *res = PyObject_CallFunctionObjArgs(c->aba, c->model, c->data,
                                                  PyTuple_GET_ITEM(c->qs, j),
-                                                 PyTuple_GET_ITEM(c->vs, j), u_o, NULL);
-    (void)tmp;
+                                                 PyTuple_GET_ITEM(c->vs, j), c->U, NULL);
     if (res == NULL) return -1;
     int rc = copy_values(res, n, a, c->asarray);
     Py_DECREF(res);

@@ -1127,6 +1127,16 @@ def _run_native(mod, sim: _Loop, x, n_steps, dt, every, rec, method, report, sam
     refs = _StageReferences(sim, n_steps, dt, rows=not inline)
     run = mod.run
     verify = sim.monitor.verify
+
+    def sync_held() -> None:
+        """The sampled-data hold of the Python side (sim.held, sim.zdot_held) from the kernel's
+        buffers: for the energy check's step doubling and the last recorded stage."""
+        sim.zdot_held = ZH.copy()
+        tau_h = HT.copy()
+        tau_h.flags.writeable = False
+        v_h = VM[0].copy() if sensor.with_v and noise is not None else None
+        sim.held = (tau_h, Measurement(S[0, :n].copy(), v_h, None))
+
     k = 0
     try:
         while k < n_steps:
@@ -1136,6 +1146,8 @@ def _run_native(mod, sim: _Loop, x, n_steps, dt, every, rec, method, report, sam
             k, code = run(ctx, k, stop, None if inline else refs.rows, refs.k0, refs.grid)
             j = k - 1
             if code:
+                if m is not None:
+                    sync_held()
                 t = j * dt
                 x0 = X0.copy()
                 verify(t + dt, X.copy(), (t, dt, j, x0, x0) if code == 1 else None)
@@ -1144,12 +1156,7 @@ def _run_native(mod, sim: _Loop, x, n_steps, dt, every, rec, method, report, sam
     finally:
         rec.k = int(rec_k[0])
     if m is not None:
-        # the sampled-data state of the Python side, for the last recorded stage below
-        sim.zdot_held = ZH.copy()
-        tau_h = HT.copy()
-        tau_h.flags.writeable = False
-        v_h = None if not sensor.with_v else (VM[0].copy() if noise is not None else None)
-        sim.held = (tau_h, Measurement(S[0, :n].copy(), v_h, None))
+        sync_held()  # for the last recorded stage below
     x = X.copy()
     t_end = n_steps * dt
     r_end = refs.at(n_steps)[0]
