@@ -12,6 +12,7 @@ returning a passive (zero) torque (the energy check), and diverging runs.
 from __future__ import annotations
 
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -250,3 +251,29 @@ def test_long_run_crosses_reference_chunks(monkeypatch):
     )
     _assert_identical(py, c)
     assert seen and seen[-1] == 1.0
+
+
+def test_without_a_compiler_the_python_loop_runs(monkeypatch, tmp_path):
+    """A build that fails (no compiler) leaves the Python loop: same result, meta says so."""
+    monkeypatch.setattr(_native, "_state", {})
+    monkeypatch.setenv("THESIS_CTL_CACHE", str(tmp_path))
+
+    def no_compiler(out):
+        raise FileNotFoundError("cc")
+
+    monkeypatch.setattr(_native, "_compile", no_compiler)
+    assert _native.load() is None
+    assert "unavailable" in _native.status() and "FileNotFoundError" in _native.status()
+    plant = _arm("thesis_2dof_vertical")
+    res = simulate(plant, make("computed_torque", plant.copy()), _reference(plant), duration=0.05)
+    assert res.meta["loop"] == "python"
+    assert not list(tmp_path.iterdir())
+
+
+def test_the_kernel_builds_into_the_cache(monkeypatch, tmp_path):
+    """A fresh cache directory: the kernel is compiled there and loads."""
+    monkeypatch.setattr(_native, "_state", {})
+    monkeypatch.setenv("THESIS_CTL_CACHE", str(tmp_path))
+    mod = _native.load()
+    assert mod is not None and hasattr(mod, "run")
+    assert [p.name for p in tmp_path.iterdir()] == [Path(mod.__file__).name]

@@ -58,11 +58,12 @@ def _compile(out: Path) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=out.parent, suffix=".so.tmp")
     os.close(fd)
+    link = ["-bundle", "-undefined", "dynamic_lookup"] if sys.platform == "darwin" else ["-shared"]
     cmd = [
         *cc,
         "-O2",
         "-fPIC",
-        "-shared",
+        *link,
         # no fused multiply-add and no fast-math: each operation rounds as NumPy's does
         "-ffp-contract=off",
         "-fno-fast-math",
