@@ -297,10 +297,10 @@ def bounded_printed_gains(robot: Robot, targets: DesignTargets = DEFAULT_TARGETS
     """The generic gains of the bounded form as printed (``bounded_printed``, errata C11b,
     G3): :func:`model_free_pd`'s K1, K2, λ₀ (its W of 5.15 has no gravity column: the
     PD part holds g), σ = K2, and the per-parameter k_g,j = 1/(τ_a · max G_jj),
-    G = Wᵀ K2⁻¹ W with 5.15's W (:func:`~thesis_ctl.controllers.bounded_printed.
+    G = Wᵀ K2⁻¹ W with 5.15's W (:func:`~thesis_ctl.regressors.printed.
     printed_regressor`) at unit-scale (ṙ, r̈, ‖q̇ − λe‖), G_jj floored at 10⁻³ max G_jj (as
     :func:`adaptation_gain`)."""
-    from thesis_ctl.controllers.bounded_printed import printed_regressor
+    from thesis_ctl.regressors.printed import printed_regressor
 
     k1, k2, lam0 = model_free_pd(robot, targets)
     rng = np.random.default_rng(1)
