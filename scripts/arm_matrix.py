@@ -187,6 +187,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--write", type=Path, default=None, help="markdown file to put the table in")
     ap.add_argument(
+        "--table-only",
+        action="store_true",
+        help="with --cells: run nothing, build the table from the file ('not run' where absent)",
+    )
+    ap.add_argument(
         "--cells",
         type=Path,
         default=None,
@@ -203,6 +208,7 @@ def main(argv: list[str] | None = None) -> int:
     done = _load_cells(args.cells)
     commit = _commit()
     jobs, outcomes = [], []
+    missing: list[tuple[str, str]] = []
     steps: dict[tuple[str, str], float] = {}
     commits: set[str] = set()
     for arm in arms:
@@ -212,7 +218,9 @@ def main(argv: list[str] | None = None) -> int:
                 done.get(_cell_key(arm, law, th, args.duration, args.dt, options))
                 for th in args.theta0
             ]
-            if all(r is not None for r in recs):
+            if args.table_only and not all(r is not None for r in recs):
+                missing.append((arm, law))
+            elif all(r is not None for r in recs):
                 for r in recs:
                     assert r is not None
                     outcomes.append(RunOutcome.from_dict(r["outcome"]))
@@ -272,6 +280,9 @@ def main(argv: list[str] | None = None) -> int:
         cells.setdefault((s.law, s.robot), []).append(txt if ok else f"**{txt}**")
     for (arm, law), dt in steps.items():
         cells[(law, arm)].append(f"dt {dt:.2g}")
+    for arm, law in missing:
+        cells[(law, arm)] = ["not run"]
+        total += len(args.theta0)
     header = "| law | " + " | ".join(arms) + " |"
     lines = [header, "|" + "---|" * (len(arms) + 1)]
     for law in laws:
@@ -291,6 +302,11 @@ def main(argv: list[str] | None = None) -> int:
             else ""
         )
     )
+    if missing:
+        summary += (
+            f" {len(missing)} cell(s) not run ({len(missing) * len(args.theta0)} runs, counted as "
+            "not meeting the target): " + ", ".join(f"{a}/{lw}" for a, lw in missing) + "."
+        )
     if exempt:
         summary += (
             f" {len(exempt)} run(s) exempt (they miss, and `thesis-ctl gains` shows the law's "
