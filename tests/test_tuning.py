@@ -269,3 +269,31 @@ def test_sliding_observer_gains_follow_the_targets_and_set_the_fastest_mode(ur5)
     lam1 = float(_diag(g["Lam1"]).max())
     assert g["boundary_layer"] == pytest.approx(lam1 / (T.observer_ratio * kappa), rel=1e-12)
     assert fastest_mode(law) == pytest.approx(lam1 / g["boundary_layer"], rel=0.05)
+
+
+def test_design_caches_do_not_mix_arms_that_share_a_model():
+    """ur10 and ur10_limited have one model and different joint boxes: the adaptation gain
+    (sampled over the box) and the safe step of one must not be served from the other's
+    cache entry (they were, and the 3 s matrix's ur10_limited cells depended on which arm a
+    worker process had run first)."""
+    import numpy as np
+
+    from thesis_ctl.tuning import adaptation, step
+
+    wide, limited = load_robot("ur10"), load_robot("ur10_limited")
+    assert np.array_equal(wide.parameters(), limited.parameters())
+    assert not np.array_equal(wide.upper, limited.upper)
+
+    def fresh(robot):
+        adaptation._KG_CACHE.clear()
+        step._CACHE.clear()
+        law = make("observer_uncertainty", robot.copy())
+        return np.asarray(law.gains["Gamma_inv"]).copy(), safe_dt(law)
+
+    g_lim, dt_lim = fresh(limited)
+    g_wide, _ = fresh(wide)
+    assert not np.array_equal(g_lim, g_wide)  # the boxes give different designs
+    # now with the wide arm's entries in the caches
+    law = make("observer_uncertainty", limited.copy())
+    np.testing.assert_array_equal(np.asarray(law.gains["Gamma_inv"]), g_lim)
+    assert safe_dt(law) == dt_lim

@@ -102,6 +102,8 @@ def dynamics_bounds(robot: Robot, *, n_samples: int = 300, seed: int = 0) -> np.
         robot.name,
         robot.parameters().tobytes(),
         np.asarray(robot.model.gravity.linear).tobytes(),
+        np.ascontiguousarray(robot.lower, dtype=float).tobytes(),  # the sampled box
+        np.ascontiguousarray(robot.upper, dtype=float).tobytes(),
         n_samples,
         seed,
     )

@@ -107,7 +107,16 @@ def adaptation_gain(
     else:
         param = parameterization
         tag = "\n".join(param.names).encode()
-    key = robot.parameters().tobytes() + k.tobytes() + tag
+    # the samples come from the joint box: two arms with one model and different limits
+    # (ur10 / ur10_limited) must not share an entry
+    key = (
+        robot.parameters().tobytes()
+        + np.ascontiguousarray(robot.lower, dtype=float).tobytes()
+        + np.ascontiguousarray(robot.upper, dtype=float).tobytes()
+        + np.ascontiguousarray(robot.q_home, dtype=float).tobytes()
+        + k.tobytes()
+        + tag
+    )
     if key not in _KG_CACHE:
         if param is None:
             param = make_parameterization(robot, str(parameterization))

@@ -188,6 +188,12 @@ def _key(controller: Controller, margin: float, dt_max: float, dt_min: float) ->
     return (
         type(controller).__name__,
         controller.robot.parameters().tobytes(),
+        # the linearisation's samples and the probe's reference come from the joint box
+        np.ascontiguousarray(controller.robot.lower, dtype=float).tobytes(),
+        np.ascontiguousarray(controller.robot.upper, dtype=float).tobytes(),
+        np.ascontiguousarray(controller.robot.q_home, dtype=float).tobytes(),
+        np.ascontiguousarray(controller.robot.velocity_limit, dtype=float).tobytes(),
+        np.ascontiguousarray(controller.robot.effort_limit, dtype=float).tobytes(),
         repr(sorted((k, np.asarray(v).tobytes()) for k, v in controller.gains.items())),
         getattr(controller, "friction_feedforward", None) is not None,  # its probe's loop
         margin,
