@@ -291,8 +291,13 @@ def main(argv: list[str] | None = None) -> int:
     cmd = "python scripts/arm_matrix.py " + " ".join(argv if argv is not None else sys.argv[1:])
     summary = (
         f"{passed} of {total} runs meet the target ({len(arms)} arms × {len(laws)} laws × "
-        f"θ̂(0) ∈ {{{', '.join(args.theta0)}}}, {args.duration:g} s; {wall:.0f} s wall time with "
-        f"{args.workers} workers; measured at {', '.join(sorted(commits))}"
+        f"θ̂(0) ∈ {{{', '.join(args.theta0)}}}, {args.duration:g} s; "
+        + (
+            f"built from {args.cells.name}"
+            if args.table_only
+            else f"{wall:.0f} s wall time with {args.workers} workers"
+        )
+        + f"; measured at {', '.join(sorted(commits))}"
         f"{'' if args.cells is None else f', {len(jobs)} of {len(arms) * len(laws)} cells run now'}"
         "). Cells: worst-joint tracking error in % per θ̂(0) "
         f"({' / '.join(args.theta0)}), then the step used; bold: misses the target."
