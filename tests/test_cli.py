@@ -511,3 +511,18 @@ def test_reproduce_killed_mid_run_resumes_to_the_uninterrupted_report(tmp_path):
     whole = tmp_path / "whole"
     subprocess.run([*argv, "--out", str(whole)], check=True, capture_output=True, timeout=300)
     assert (killed / "reproduction.csv").read_text() == (whole / "reproduction.csv").read_text()
+
+
+def test_every_command_prints_its_help(capsys):
+    """`thesis-ctl COMMAND --help` formats (argparse %-expands help strings: a bare "%" in one
+    crashed `compare --help` and `sweep --help`)."""
+    from thesis_ctl.cli import build_parser, main
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    assert {"run", "compare", "sweep", "gains", "reproduce"} <= set(sub.choices)
+    for name in sub.choices:
+        with pytest.raises(SystemExit) as exc:
+            main([name, "--help"])
+        assert exc.value.code == 0, name
+        assert "usage:" in capsys.readouterr().out, name

@@ -410,7 +410,7 @@ def add_parsers(sub) -> None:
         metavar="HZ,HZ,...",
         help="the laws under sampling: each law continuously and sampled at each rate (τ held, "
         "its state by forward Euler; as --control-rate); prints per run the RMS tracking "
-        "error, the % metric, the RMS observation error x̃₁, the chattering (RMS of Δτ/Ts over "
+        "error, the %% metric, the RMS observation error x̃₁, the chattering (RMS of Δτ/Ts over "
         "the samples) and the divergence; with --out writes sampled-study.md, "
         "sampled-study.png and compare.json. Divergences at the sampled rates are expected: "
         "they are the study's finding and keep exit code 0 (3 only if a continuous run "
