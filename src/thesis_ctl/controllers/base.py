@@ -107,10 +107,6 @@ class FrictionFeedforward:
         rd = ref[1]
         return tau + self.b * rd + self.fc * np.sign(rd), zdot
 
-    def torque(self, rd: np.ndarray) -> np.ndarray:
-        """The feedforward alone, B̂ ṙ + F̂_c sgn(ṙ)."""
-        return self.b * rd + self.fc * np.sign(rd)
-
 
 @dataclass(frozen=True)
 class Gain:

@@ -96,21 +96,15 @@ def dynamics_bounds(robot: Robot, *, n_samples: int = 300, seed: int = 0) -> np.
     with ``n_samples`` configurations uniform in the limits (q_home ± π where unbounded or a
     placeholder lower = upper, :func:`~thesis_ctl.tuning.bounds.joint_box`) plus the centre of
     the limits. These are lower estimates of the true suprema (the thesis arms' dynamics depend
-    on one or two angles, so there they are accurate). Cached per robot parameters and gravity.
+    on one or two angles, so there they are accurate). Cached per model and joint box
+    (:func:`~thesis_ctl.tuning.bounds.model_key`).
     """
-    key = (
-        robot.name,
-        robot.parameters().tobytes(),
-        np.asarray(robot.model.gravity.linear).tobytes(),
-        np.ascontiguousarray(robot.lower, dtype=float).tobytes(),  # the sampled box
-        np.ascontiguousarray(robot.upper, dtype=float).tobytes(),
-        n_samples,
-        seed,
-    )
+    from thesis_ctl.tuning.bounds import joint_box, model_key
+
+    key = (model_key(robot), n_samples, seed)  # model_key: the model with its sampled box
     hit = _BOUNDS_CACHE.get(key)
     if hit is not None:
         return hit.copy()
-    from thesis_ctl.tuning.bounds import joint_box
 
     rng = np.random.default_rng(seed)
     n = robot.n

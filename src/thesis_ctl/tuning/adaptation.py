@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from thesis_ctl.robot import Robot
-from thesis_ctl.tuning.bounds import arm_bounds, sample_configurations
+from thesis_ctl.tuning.bounds import arm_bounds, model_key, sample_configurations
 
 if TYPE_CHECKING:
     from thesis_ctl.parameters import Parameterization
@@ -107,16 +107,7 @@ def adaptation_gain(
     else:
         param = parameterization
         tag = "\n".join(param.names).encode()
-    # the samples come from the joint box: two arms with one model and different limits
-    # (ur10 / ur10_limited) must not share an entry
-    key = (
-        robot.parameters().tobytes()
-        + np.ascontiguousarray(robot.lower, dtype=float).tobytes()
-        + np.ascontiguousarray(robot.upper, dtype=float).tobytes()
-        + np.ascontiguousarray(robot.q_home, dtype=float).tobytes()
-        + k.tobytes()
-        + tag
-    )
+    key = model_key(robot) + k.tobytes() + tag  # the samples come from the joint box
     if key not in _KG_CACHE:
         if param is None:
             param = make_parameterization(robot, str(parameterization))

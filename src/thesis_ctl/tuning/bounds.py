@@ -131,7 +131,12 @@ def coriolis_bound_at(robot: Robot, q: np.ndarray) -> float:
 _CACHE: dict[bytes, ArmBounds] = {}
 
 
-def _key(robot: Robot, n_samples: int, seed: int, margin: float) -> bytes:
+def model_key(robot: Robot) -> bytes:
+    """What every sampled design quantity of an arm depends on: its parameters, armature,
+    gravity and joint box (limits, home posture, velocity and effort limits). The key of the
+    caches of :func:`arm_bounds`, the adaptation gain, :func:`~thesis_ctl.tuning.safe_dt` and
+    the bounded form's row bounds: two arms with one model and different limits (ur10 /
+    ur10_limited) must not share an entry."""
     parts = [
         robot.parameters(),
         np.asarray(robot.model.armature, float),
@@ -141,9 +146,12 @@ def _key(robot: Robot, n_samples: int, seed: int, margin: float) -> bytes:
         robot.q_home,
         robot.velocity_limit,
         robot.effort_limit,
-        np.array([n_samples, seed, margin], float),
     ]
     return b"".join(np.ascontiguousarray(p, dtype=float).tobytes() for p in parts)
+
+
+def _key(robot: Robot, n_samples: int, seed: int, margin: float) -> bytes:
+    return model_key(robot) + np.array([n_samples, seed, margin], float).tobytes()
 
 
 def arm_bounds(

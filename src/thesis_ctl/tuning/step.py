@@ -38,7 +38,7 @@ from contextlib import nullcontext
 import numpy as np
 
 from thesis_ctl.controllers.base import Controller, Measurement
-from thesis_ctl.tuning.bounds import sample_configurations
+from thesis_ctl.tuning.bounds import model_key, sample_configurations
 
 __all__ = [
     "RK4_RADIUS",
@@ -187,13 +187,8 @@ def probe_trace(controller: Controller) -> list[tuple[float, float]]:
 def _key(controller: Controller, margin: float, dt_max: float, dt_min: float) -> tuple:
     return (
         type(controller).__name__,
-        controller.robot.parameters().tobytes(),
         # the linearisation's samples and the probe's reference come from the joint box
-        np.ascontiguousarray(controller.robot.lower, dtype=float).tobytes(),
-        np.ascontiguousarray(controller.robot.upper, dtype=float).tobytes(),
-        np.ascontiguousarray(controller.robot.q_home, dtype=float).tobytes(),
-        np.ascontiguousarray(controller.robot.velocity_limit, dtype=float).tobytes(),
-        np.ascontiguousarray(controller.robot.effort_limit, dtype=float).tobytes(),
+        model_key(controller.robot),
         repr(sorted((k, np.asarray(v).tobytes()) for k, v in controller.gains.items())),
         getattr(controller, "friction_feedforward", None) is not None,  # its probe's loop
         margin,
