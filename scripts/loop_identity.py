@@ -28,7 +28,7 @@ def run(path: str) -> None:
     import thesis_ctl
     from thesis_ctl.controllers import REGISTRY, make
     from thesis_ctl.measurement import MeasurementModel
-    from thesis_ctl.trajectories import make_reference, thesis_default_letters
+    from thesis_ctl.tuning.references import reference_for
 
     warnings.simplefilter("ignore")
     out: dict[str, np.ndarray] = {}
@@ -43,18 +43,7 @@ def run(path: str) -> None:
             "euler": {"method": "euler"},
             "dist": {"disturbance": lambda t, n=n: np.full(n, 0.05)},
         }
-        if plant.name.startswith("thesis_"):
-            spec = thesis_default_letters(plant.name.removesuffix("_exact"))
-        else:
-            spec = "sines"
-        ref = make_reference(
-            spec,
-            n,
-            lower=plant.lower,
-            upper=plant.upper,
-            seed=0,
-            centre=getattr(plant, "q_home", None),
-        )
+        ref = reference_for(plant)  # thesis signals, or sines within the arm's limits
         for law in REGISTRY:
             for mode, kw in modes.items():
                 if mode in ("euler", "dist") and law not in EXTRA_MODES:

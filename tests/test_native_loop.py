@@ -20,7 +20,8 @@ import pytest
 from thesis_ctl import SimulationDiverged, _native, load_robot, simulate
 from thesis_ctl.controllers import Controller, make
 from thesis_ctl.measurement import MeasurementModel
-from thesis_ctl.trajectories import constant, make_reference, thesis_default_letters
+from thesis_ctl.trajectories import constant
+from thesis_ctl.tuning.references import reference_for
 
 pytestmark = pytest.mark.skipif(
     _native.load() is None, reason=f"compiled loop unavailable: {_native.status()}"
@@ -67,21 +68,6 @@ def _arm(name):
     if name not in _ARMS:
         _ARMS[name] = load_robot(name)
     return _ARMS[name]
-
-
-def _reference(plant):
-    if plant.name.startswith("thesis_"):
-        spec = thesis_default_letters(plant.name.removesuffix("_exact"))
-    else:
-        spec = "sines"
-    return make_reference(
-        spec,
-        plant.n,
-        lower=plant.lower,
-        upper=plant.upper,
-        seed=0,
-        centre=getattr(plant, "q_home", None),
-    )
 
 
 def _both(monkeypatch, plant, make_law, reference, **kw):
@@ -198,7 +184,7 @@ def test_compiled_loop_is_bit_identical(monkeypatch, arm, law, kw, loop):
     if "parameterization" in kw:
         extra = {"parameterization": kw.pop("parameterization")}
     py, c = _both(
-        monkeypatch, plant, lambda: make(law, plant.copy(), **extra), _reference(plant), **kw
+        monkeypatch, plant, lambda: make(law, plant.copy(), **extra), reference_for(plant), **kw
     )
     assert py.meta["loop"] == "python"
     assert c.meta["loop"] == loop
@@ -244,7 +230,7 @@ def test_long_run_crosses_reference_chunks(monkeypatch):
         monkeypatch,
         plant,
         lambda: make("computed_torque", plant.copy()),
-        _reference(plant),
+        reference_for(plant),
         duration=1.3,
         control_period=2e-3,
         progress=seen.append,
@@ -265,7 +251,9 @@ def test_without_a_compiler_the_python_loop_runs(monkeypatch, tmp_path):
     assert _native.load() is None
     assert "unavailable" in _native.status() and "FileNotFoundError" in _native.status()
     plant = _arm("thesis_2dof_vertical")
-    res = simulate(plant, make("computed_torque", plant.copy()), _reference(plant), duration=0.05)
+    res = simulate(
+        plant, make("computed_torque", plant.copy()), reference_for(plant), duration=0.05
+    )
     assert res.meta["loop"] == "python"
     assert not list(tmp_path.iterdir())
 
