@@ -102,6 +102,14 @@ static double np_sign(double x) {
     return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : (x == 0.0 ? 0.0 : x));
 }
 
+/* tau += B̂ rd + F̂c sgn(rd) when the law has its friction feedforward, in the operation order of
+ * FrictionFeedforward.__call__ */
+static void add_feedforward(const Ctx *c, const double *rd, double *tau) {
+    if (!c->ff) return;
+    for (Py_ssize_t i = 0; i < c->n; i++)
+        tau[i] = (tau[i] + c->ffb[i] * rd[i]) + c->ffc[i] * np_sign(rd[i]);
+}
+
 /* rv: the stage's (r, rd, rdd), 3 n values of the reference grid */
 static int law_ct(Ctx *c, int j, const double *rv, double *tau) {
     Py_ssize_t n = c->n;
@@ -117,9 +125,7 @@ static int law_ct(Ctx *c, int j, const double *rv, double *tau) {
     int rc = copy_values(res, n, tau, c->asarray);
     Py_DECREF(res);
     if (rc < 0) return -1;
-    if (c->ff)
-        for (Py_ssize_t i = 0; i < n; i++)
-            tau[i] = (tau[i] + c->ffb[i] * rd[i]) + c->ffc[i] * np_sign(rd[i]);
+    add_feedforward(c, rd, tau);
     return 0;
 }
 
@@ -203,9 +209,7 @@ static int law_berghuis(Ctx *c, int j, const double *rv, double *tau, double *zd
     Py_DECREF(WS);
     if (rc < 0) return -1;
     for (Py_ssize_t k = 0; k < p; k++) zdot[k] = (-c->kg[k]) * zdot[k];
-    if (c->ff)
-        for (Py_ssize_t i = 0; i < n; i++)
-            tau[i] = (tau[i] + c->ffb[i] * rd[i]) + c->ffc[i] * np_sign(rd[i]);
+    add_feedforward(c, rd, tau);
     return 0;
 }
 
@@ -368,11 +372,12 @@ static PyObject *run(PyObject *self, PyObject *args) {
      * 37 F̂c, 38 a_des buffer, 39 the stages' measured-velocity arrays */
     c.law_kind = (int)PyLong_AsLong(ITEM(30));
     if (PyErr_Occurred()) goto done;
-    if (c.law_kind == 1) {
+    if (c.law_kind == 1 || c.law_kind == 2) {
+        /* shared by both inline laws: the Pinocchio function, the law's model and data, the
+         * gains K_p/K1 and K_d/K2, the feedforward, the measured velocities */
         c.rnea = ITEM(31);
         c.cmodel = ITEM(32);
         c.cdata = ITEM(33);
-        c.A = ITEM(38);
         c.mvs = ITEM(39);
         GETW(34, n, c.kp, 0);
         GETW(35, n, c.kd, 0);
@@ -381,16 +386,15 @@ static PyObject *run(PyObject *self, PyObject *args) {
             GETW(36, n, c.ffb, 0);
             GETW(37, n, c.ffc, 0);
         }
+    }
+    if (c.law_kind == 1) {
+        c.A = ITEM(38);
         GET(38, n, c.A_d);
     } else if (c.law_kind == 2) {
         /* 31 computeJointTorqueRegressor, 32 model, 33 data, 34 K1, 35 K2, 36 B̂ or None,
          * 37 F̂c, 39 measured velocities, 40 k_g, 41 λ0, 42 column indices (int64) or None,
          * 43 W (n × p), 44 Wᵀ (its view), 45 numpy.matmul, 46 e, 47 S, 48–50 the kernel's
          * argument buffers, 51 zeros, 52 τ_known, 53 1/√8, 54 p, 55 W in Fortran order */
-        c.rnea = ITEM(31);
-        c.cmodel = ITEM(32);
-        c.cdata = ITEM(33);
-        c.mvs = ITEM(39);
         c.p = PyLong_AsSsize_t(ITEM(54));
         c.lam0 = PyFloat_AsDouble(ITEM(41));
         c.inv_sqrt8 = PyFloat_AsDouble(ITEM(53));
@@ -398,13 +402,6 @@ static PyObject *run(PyObject *self, PyObject *args) {
         if (c.p != nz) {
             PyErr_SetString(PyExc_ValueError, "_loop.run: Berghuis's state is θ̂ (p = nz)");
             goto done;
-        }
-        GETW(34, n, c.kp, 0);
-        GETW(35, n, c.kd, 0);
-        c.ff = ITEM(36) != Py_None;
-        if (c.ff) {
-            GETW(36, n, c.ffb, 0);
-            GETW(37, n, c.ffc, 0);
         }
         GETW(40, c.p, c.kg, 0);
         if (ITEM(42) != Py_None) {
