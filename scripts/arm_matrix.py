@@ -148,17 +148,20 @@ def _load_cells(path: Path | None) -> dict[str, dict]:
 
 def unsatisfiable_on(arm: str, law: str) -> str | None:
     """The numbers of :data:`UNSATISFIABLE`'s condition of ``law`` on ``arm`` if ``gains``
-    reports it failing and unsatisfiable there, else None."""
+    reports it failing and unsatisfiable there (:func:`thesis_ctl.tuning.conditions.conditions`,
+    the source of its report), else None."""
     name = UNSATISFIABLE.get(law)
     if name is None:
         return None
     from thesis_ctl.controllers import make
     from thesis_ctl.experiments import cached_robot
-    from thesis_ctl.tuning.report import gains_report
+    from thesis_ctl.tuning.conditions import conditions
 
-    for c in gains_report(make(law, cached_robot(arm).copy()))["conditions"]:
-        if c["name"] == name and not c["holds"] and not c["satisfiable"]:
-            return f"{name}: {c['inequality']}: {c['lhs']:.4g} vs {c['rhs']:.4g}"
+    # the conditions `gains` reports (gains_report takes them from here), without its step
+    # search: the probe runs are not needed to read an inequality
+    for c in conditions(make(law, cached_robot(arm).copy())):
+        if c.name == name and not c.holds and not c.satisfiable:
+            return f"{name}: {c.inequality}: {c.lhs:.4g} vs {c.rhs:.4g}"
     return None
 
 

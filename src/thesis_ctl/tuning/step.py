@@ -178,10 +178,13 @@ def probe_step(controller: Controller, dt: float, dt_min: float = 0.0) -> tuple[
     return (finite[-1] if finite else trace[0][0]), trace
 
 
-def probe_trace(controller: Controller) -> list[tuple[float, float]]:
-    """The probe runs behind :func:`safe_dt` of this law ([] for a smooth law)."""
-    safe_dt(controller)
-    return list(_TRACE.get(_key(controller, 2.0, 1e-3, 1e-6), []))
+def probe_trace(
+    controller: Controller, *, margin: float = 2.0, dt_max: float = 1e-3, dt_min: float = 1e-6
+) -> list[tuple[float, float]]:
+    """The probe runs behind :func:`safe_dt` of this law, with the same arguments ([] for a
+    smooth law)."""
+    safe_dt(controller, margin=margin, dt_max=dt_max, dt_min=dt_min)
+    return list(_TRACE.get(_key(controller, margin, dt_max, dt_min), []))
 
 
 def _key(controller: Controller, margin: float, dt_max: float, dt_min: float) -> tuple:
