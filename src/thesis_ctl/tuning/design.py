@@ -194,15 +194,36 @@ def sliding_observer_gains(robot: Robot, targets: DesignTargets = DEFAULT_TARGET
     _, kd = pd_gains(robot, targets)
     lam = targets.bandwidth / (2.0 * targets.damping)
     lam1 = 1.0
-    kappa = velocity_loop_rate(robot, kd, lam)
     return {
         "K2": kd,
         "Lam": lam,
         "Lam1": lam1,
         "Lam2": 1.0,
         "Gamma_inv": adaptation_gain(robot, kd, targets),
-        "boundary_layer": lam1 / (targets.observer_ratio * kappa),
+        "boundary_layer": lam1 / layer_rate(robot, kd, lam, lam1, targets),
     }
+
+
+def layer_rate(
+    robot: Robot,
+    K2: np.ndarray,
+    lam: float,
+    lam1: float = 1.0,
+    targets: DesignTargets = DEFAULT_TARGETS,
+) -> float:
+    """β = Λ1/w, the rate of the sliding observers' boundary layer: the larger of two bounds.
+
+    * β ≥ r κ (r = ``observer_ratio``, κ = :func:`velocity_loop_rate`): the layer's low-pass of
+      x̃2 must outrun the loop through which the torque feeds x̃2 back into the arm (errata G5);
+    * β ≥ ρ̄ / (ε Λ1) (ε = ``relay_fraction``, ρ̄ = max‖M⁻¹g‖ = σ11, the part of the relay
+      ρ = σ11 + σ12‖τ‖ + ‖r̈‖ fixed by the arm): within the layer's time 1/β the relay moves x̃2
+      by up to ρ/β, and that must stay a small fraction of the patch |x̃2| < Λ1 (errata G6:
+      on the double pendulums and finger_edu, ρ̄/(5κ) = 0.064–0.080 Λ1 and the laws diverged;
+      on the 17 other example-robot-data arms it is ≤ 0.039 Λ1 and they ran).
+    """
+    kappa = velocity_loop_rate(robot, K2, lam)
+    rho = arm_bounds(robot).a_g_max
+    return max(targets.observer_ratio * kappa, rho / (targets.relay_fraction * lam1))
 
 
 def free_inertia(robot: Robot) -> np.ndarray:
