@@ -33,7 +33,7 @@ class DesignTargets:
     observer_ratio: float = 5.0
     #: the most the sliding observers' relay may move x̃2 within one boundary-layer time 1/β,
     #: as a fraction of the patch Λ1 (ρ̄/β ≤ ``relay_fraction``·Λ1, errata G6)
-    relay_fraction: float = 0.04
+    relay_fraction: float = 0.02
     adaptation_time: float = 0.005
     #: (rad) static error the PD part of a law without ĝ may leave (the bounded forms)
     position_tolerance: float = 0.01
