@@ -267,8 +267,73 @@ def test_sliding_observer_gains_follow_the_targets_and_set_the_fastest_mode(ur5)
     np.testing.assert_allclose(_diag(g["Lam"]), T.bandwidth / (2 * T.damping), rtol=1e-12)
     kappa = velocity_loop_rate(ur5, _diag(g["K2"]), T.bandwidth / (2 * T.damping))
     lam1 = float(_diag(g["Lam1"]).max())
-    assert g["boundary_layer"] == pytest.approx(lam1 / (T.observer_ratio * kappa), rel=1e-12)
+    beta = max(T.observer_ratio * kappa, arm_bounds(ur5).a_g_max / (T.relay_fraction * lam1))
+    assert g["boundary_layer"] == pytest.approx(lam1 / beta, rel=1e-12)
     assert fastest_mode(law) == pytest.approx(lam1 / g["boundary_layer"], rel=0.05)
+
+
+@pytest.mark.parametrize(("arm", "binding"), [("double_pendulum", "relay"), ("panda", "kappa")])
+def test_the_layer_rate_is_the_larger_of_its_two_bounds(arm, binding):
+    """β = Λ1/w = max(r κ, max‖M⁻¹g‖/(ε Λ1)) (errata G5, G6), with κ from SciPy's
+    symmetric-definite eigensolver at the design's samples and max‖M⁻¹g‖ from direct solves
+    at the bounds' samples (times their margin): on the double pendulum the relay bound
+    binds, on the Panda the velocity loop's."""
+    from scipy.linalg import eigh
+
+    from thesis_ctl.tuning.adaptation import DEFAULT_TARGETS as T
+
+    robot = load_robot(arm)
+    g = make("observer_uncertainty", robot).gains
+    k2 = _diag(g["K2"])
+    kappa = max(
+        eigh(np.diag(k2), robot.M(q), eigvals_only=True)[-1]
+        for q in sample_configurations(robot, 20, 0)
+    ) + T.bandwidth / (2 * T.damping)
+    b = arm_bounds(robot)
+    a_g = max(
+        np.linalg.norm(np.linalg.solve(robot.M(q), robot.g(q)))
+        for q in sample_configurations(robot, b.n_samples, 0)
+    )
+    relay = a_g * b.margin / (T.relay_fraction * 1.0)
+    beta = 1.0 / g["boundary_layer"]
+    assert beta == pytest.approx(max(T.observer_ratio * kappa, relay), rel=1e-9)
+    assert (relay > T.observer_ratio * kappa) == (binding == "relay")
+
+
+def test_the_observer_family_adapts_at_one_over_two_zeta_omega(ur5):
+    """Γ⁻¹ of the sliding-observer laws is the PD family's per-parameter k_g (same K = K2 =
+    2ζωD) scaled by τ_a/τ_obs, τ_obs = 1/(2ζω) = 25 ms: the (S, θ̃) loop's damping
+    ζ_a = ½√(2ζω τ_a) is ½ (errata G6); k_g ∝ 1/τ_a."""
+    from thesis_ctl.tuning.adaptation import DEFAULT_TARGETS as T
+
+    kg_pd = np.asarray(make("whitcomb", ur5).gains["kg"], dtype=float)
+    gi = np.asarray(make("observer_uncertainty", ur5).gains["Gamma_inv"], dtype=float)
+    tau_obs = 1.0 / (2.0 * T.damping * T.bandwidth)
+    np.testing.assert_allclose(gi, kg_pd * T.adaptation_time / tau_obs, rtol=1e-12)
+    zeta_a = 0.5 * np.sqrt(2.0 * T.damping * T.bandwidth * tau_obs)
+    assert zeta_a == pytest.approx(0.5)
+
+
+def test_the_double_pendulum_runs_with_the_new_layer_and_diverged_with_g5s():
+    """observer_tracking on the double pendulum's own model from θ̂ = θ*, 0.3 s at 10⁻⁴ s:
+    the generic design runs and tracks; G5's design (w = Λ1/(5κ), τ_a = 5 ms) diverged
+    within 0.1 s (errata G6) — the same run, only the layer and Γ⁻¹ differ."""
+    from thesis_ctl.tuning.design import velocity_loop_rate
+    from thesis_ctl.tuning.references import reference_for
+
+    robot = load_robot("double_pendulum")
+    ref = reference_for(robot)
+    law = make("observer_tracking", robot.copy())
+    res = simulate(robot, law, ref, duration=0.3, dt=1e-4, theta0="true", raise_on_divergence=False)
+    assert not res.diverged
+    assert float(np.max(res.e_pct)) < 10.0
+    g = dict(law.gains)
+    kappa = velocity_loop_rate(robot, _diag(g["K2"]), float(np.max(_diag(g["Lam"]))))
+    g["boundary_layer"] = 1.0 / (5.0 * kappa)
+    g["Gamma_inv"] = np.asarray(g["Gamma_inv"]) * 5.0  # τ_a = 5 ms instead of 25
+    old = make("observer_tracking", robot.copy(), **g)
+    res = simulate(robot, old, ref, duration=0.3, dt=1e-4, theta0="true", raise_on_divergence=False)
+    assert res.diverged
 
 
 def test_design_caches_do_not_mix_arms_that_share_a_model():
@@ -297,3 +362,26 @@ def test_design_caches_do_not_mix_arms_that_share_a_model():
     law = make("observer_uncertainty", limited.copy())
     np.testing.assert_array_equal(np.asarray(law.gains["Gamma_inv"]), g_lim)
     assert safe_dt(law) == dt_lim
+
+
+def test_a_law_that_diverges_at_every_probed_step_is_reported():
+    """G5's design of observer_tracking on the double pendulum diverged on its own model at
+    every step the probe tried; resolve_dt (run, compare, sweep) then warns that the gains,
+    not the step, fail, and the gains command prints the same line."""
+    from thesis_ctl.tuning.design import velocity_loop_rate
+    from thesis_ctl.tuning.step import probe_trace, resolve_dt
+
+    robot = load_robot("double_pendulum")
+    g = dict(make("observer_tracking", robot).gains)
+    kappa = velocity_loop_rate(robot, _diag(g["K2"]), float(np.max(_diag(g["Lam"]))))
+    g["boundary_layer"] = 1.0 / (5.0 * kappa)
+    g["Gamma_inv"] = np.asarray(g["Gamma_inv"]) * 5.0
+    law = make("observer_tracking", robot.copy(), **g)
+    trace = probe_trace(law)
+    assert trace and all(np.isinf(e) for _, e in trace)
+    said: list[str] = []
+    resolve_dt(law, None, warn=said.append)
+    assert len(said) == 1 and "diverged on its own model at every probed step" in said[0]
+    said.clear()
+    resolve_dt(make("observer_tracking", robot.copy()), None, warn=said.append)
+    assert said == []  # the generic design passes its probe

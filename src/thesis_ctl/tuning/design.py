@@ -6,7 +6,8 @@ thinks in (:class:`DesignTargets`):
 * ``bandwidth`` ω (rad/s) of the position loop and its ``damping`` ratio ζ;
 * ``observer_ratio``: how much faster than ω the observer converges (the sliding-observer
   adaptive laws: than the rate κ at which their torque answers a velocity observation error,
-  :func:`sliding_observer_gains`);
+  :func:`sliding_observer_gains`), and ``relay_fraction`` ε: the most their relay may move
+  x̃2 within one layer time, as a fraction of the patch (:func:`layer_rate`);
 * ``adaptation_time`` τ_a (s): the time constant of the fastest adaptation mode.
 
 **Design inertia.** The PD-type laws multiply their gains by nothing: the closed loop is
@@ -87,9 +88,12 @@ def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGET
       :func:`bounded_printed_gains` (errata G3);
     * accel's K3 = 0.01 D (a light acceleration feedback, as the thesis's first setting);
     * the sliding-observer adaptive laws (A4, A5, and [10]'s): :func:`sliding_observer_gains`
-      — K2 = 2ζωD, Λ = ω/(2ζ) (the PD family's loop on the patch), Γ⁻¹ = k_g designed with K2,
-      Λ1 = Λ2 = 1 (μ = Λ2Λ1⁻¹ = 1), boundary layer w = Λ1/(r κ) (the observer r =
-      ``observer_ratio`` times faster than the torque's answer κ to an x̃2); σ11 = max‖M⁻¹g‖
+      — K2 = 2ζωD, Λ = ω/(2ζ) (the PD family's loop on the patch), Γ⁻¹ = k_g designed with K2
+      and τ_a ≥ 1/(2ζω) (:func:`~thesis_ctl.tuning.adaptation.observer_targets`, errata G6),
+      Λ1 = Λ2 = 1 (μ = Λ2Λ1⁻¹ = 1), boundary layer w = Λ1/β, β = :func:`layer_rate`
+      = max(r κ, σ11/(ε Λ1)) (the observer r = ``observer_ratio`` times faster than the
+      torque's answer κ to an x̃2, and the relay's move of x̃2 within 1/β at most ε =
+      ``relay_fraction`` of the patch); σ11 = max‖M⁻¹g‖
       (A4's ρ ≥ ‖r̈ − ẋ₂‖ for the free-fall part of ẋ₂, errata F1), σ12 = 0.02, σ01 = 0; Γe of
       observer_tracking = min(10, √(4.75 K2)) (a5.13 with margin 4); [10]'s law
       (canudas_adaptive) σ1 = max‖M⁻¹g‖, σ0 = 1 and σ2 = σ12 = 0.02 (its σ2 = 8 made the
@@ -184,13 +188,16 @@ def sliding_observer_gains(robot: Robot, targets: DesignTargets = DEFAULT_TARGET
       K_p = ω²D: both poles at −ω where M ≈ D). Λ stays a scalar: a per-joint Λ = K_p/K2 with
       the URDF damping (the PD family's ω²D + ωB, Λ₇ = 2318 on xarm7's wrist) made the laws
       diverge on xarm7 and z1 within 0.05 s from θ̂(0) = 0 (errata G5).
-    * Γ⁻¹ = k_g of :func:`adaptation_gain` with K = K2 (one entry per parameter, τ_a).
+    * Γ⁻¹ = k_g of :func:`adaptation_gain` with K = K2 (one entry per parameter) and the
+      adaptation time of :func:`~thesis_ctl.tuning.adaptation.observer_targets`,
+      max(τ_a, 1/(2ζω)): a damped (S, θ̃) loop, since M̂(θ̂) is in these laws' damping
+      K2 + ΛM̂(θ̂) (errata G6).
     * Λ1 = Λ2 = 1 (a patch |x̃2ᵢ| < 1 rad/s, μ = Λ2Λ1⁻¹ = 1).
-    * boundary layer w = Λ1/(r κ), r = ``observer_ratio``, κ = :func:`velocity_loop_rate`:
-      in the layer Λ1 sat(x̃1/w) is x̃2 low-passed at β = Λ1/w, and the torque feeds x̃2 back
-      into the arm's acceleration at the rate κ; the observer must be the faster loop
-      (β = 1000 1/s, the previous w = 10⁻³, is below κ = 1.3·10³ on xarm7 and z1: divergence).
-      β is then the loop's fastest mode and sets :func:`~thesis_ctl.tuning.safe_dt`.
+    * boundary layer w = Λ1/β with β = :func:`layer_rate`: in the layer Λ1 sat(x̃1/w) is x̃2
+      low-passed at β, which must outrun the loop κ through which the torque feeds x̃2 back
+      (β = 1000 1/s, the previous w = 10⁻³, is below κ = 1.3·10³ on xarm7 and z1: divergence)
+      and keep the relay's move of x̃2 within 1/β a small part of the patch. β is then the
+      loop's fastest mode and sets :func:`~thesis_ctl.tuning.safe_dt`.
     """
     _, kd = pd_gains(robot, targets)
     lam = targets.bandwidth / (2.0 * targets.damping)

@@ -241,11 +241,21 @@ def resolve_dt(controller: Controller, dt: float | None, *, warn=None) -> float:
     """The step a command uses: ``dt`` if given, else :func:`safe_dt`.
 
     A given ``dt`` beyond the safe step is kept, with a warning (through ``warn``, default
-    stderr) naming the safe step.
+    stderr) naming the safe step. A law whose every probe run diverged on its own model gets a
+    warning too: its gains, not the step, are at fault there.
     """
     import sys
 
     safe = safe_dt(controller)
+    trace = probe_trace(controller)  # cached: the runs behind `safe`
+    if trace and all(math.isinf(e) for _, e in trace):
+        msg = (
+            f"thesis-ctl: warning: {controller.id} on {controller.robot.name} diverged on its own "
+            f"model at every probed step ({trace[0][0]:.2g} down to {trace[-1][0]:.2g} s, runs "
+            f"of {PROBE_DURATION:g} s): the gains, not the step, fail on this arm "
+            "(`thesis-ctl gains` shows the probe and the conditions)"
+        )
+        (warn or (lambda m: print(m, file=sys.stderr)))(msg)
     if dt is None:
         return safe
     if dt > safe * (1.0 + 1e-9):
