@@ -385,3 +385,36 @@ def test_a_law_that_diverges_at_every_probed_step_is_reported():
     said.clear()
     resolve_dt(make("observer_tracking", robot.copy()), None, warn=said.append)
     assert said == []  # the generic design passes its probe
+
+
+_UPRIGHT_ARM = """<?xml version="1.0"?>
+<robot name="upright">
+  <link name="base"/>
+  <link name="l1"><inertial><origin xyz="0 0 0.05"/><mass value="1"/>
+    <inertia ixx="1e-3" iyy="1e-3" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="l2"><inertial><origin xyz="0 0 0.5"/><mass value="1"/>
+    <inertia ixx="0.083" iyy="0.083" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="50" velocity="3"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0 0.1"/><axis xyz="0 1 0"/>
+    <limit lower="-2" upper="2" effort="50" velocity="3"/></joint>
+</robot>
+"""
+
+
+def test_design_inertia_takes_the_median_where_home_is_singular_for_a_joint(tmp_path):
+    """An arm standing upright at q = 0 on joint 1's axis (as the Kinova Gen3 7-DOF of
+    ros_kortex): M₁₁(0) is the links' own axial inertia, ≪ its median over the box, so D₁ is
+    that median (errata G7); joint 2's M₂₂ is the same everywhere and D₂ = M₂₂(q_home)."""
+    from thesis_ctl.tuning.adaptation import SINGULAR_HOME, design_inertia
+
+    path = tmp_path / "upright.urdf"
+    path.write_text(_UPRIGHT_ARM)
+    arm = load_robot(str(path))
+    home = np.diag(arm.M(arm.q_home))
+    med = np.median([np.diag(arm.M(q)) for q in sample_configurations(arm, 20, 0)], axis=0)
+    assert home[0] < SINGULAR_HOME * med[0]  # the premise: home is singular for joint 1
+    d = design_inertia(arm)
+    assert d[0] == pytest.approx(med[0], rel=1e-12)
+    assert d[1] == pytest.approx(home[1], rel=1e-12)

@@ -43,9 +43,25 @@ class DesignTargets:
 DEFAULT_TARGETS = DesignTargets()
 
 
+#: a joint whose M_ii at q_home is below this fraction of its median over the box takes the median
+SINGULAR_HOME = 0.1
+
+
 def design_inertia(robot: Robot) -> np.ndarray:
-    """D = diag M(q_home), floored at 10⁻³ of its largest entry (n,)."""
+    """D = diag M(q_home), floored at 10⁻³ of its largest entry (n,).
+
+    A joint whose M_ii(q_home) is below ``SINGULAR_HOME`` = 1/10 of its median over the box
+    (home, centre and 20 seeded samples, :func:`sample_configurations`) takes the median: the
+    home posture is singular for that joint. The Kinova Gen3 7-DOF (ros_kortex) stands upright
+    at q = 0, on joint 1's axis: M₁₁ = 0.008 kg·m² there against a median of 0.36, so joint 1's
+    gains were ~45× too soft (pd_gravity 64 %, errata G7). On the 21 example-robot-data arms the
+    largest median/M_ii(q_home) is 5.1 (xarm7): none is changed.
+    """
     d = np.diag(arm_bounds(robot).m_home).copy()
+    med = np.median(
+        np.array([np.diag(robot.M(q)) for q in sample_configurations(robot, 20, 0)]), axis=0
+    )
+    d = np.where(d < SINGULAR_HOME * med, med, d)
     return np.maximum(d, 1e-3 * max(float(d.max()), 1e-9))
 
 

@@ -12,7 +12,9 @@ thinks in (:class:`DesignTargets`):
 
 **Design inertia.** The PD-type laws multiply their gains by nothing: the closed loop is
 M(q)ë + K_d ė + K_p e ≈ 0, with modes eig(M⁻¹K). A diagonal K = k·D puts them at k·eig(M⁻¹D).
-We take D = diag M(q_home). No diagonal D makes all modes equal: over the sampled box,
+We take D = diag M(q_home) (a joint for which home is singular, M_ii(q_home) below a
+tenth of its median over the box, takes that median: :func:`design_inertia`, errata G7).
+No diagonal D makes all modes equal: over the sampled box,
 eig(M⁻¹D) spans [0.067, 33] on xarm7, [0.13, 55] on the Panda, [0.51, 28] on ur10 with this D
 (D = max_q diag M(q): [0.43, 264], [0.44, 138], [0.52, 28]; measured with 50 samples, seed 3).
 The slowest mode sets the tracking, the fastest the step: :func:`~thesis_ctl.tuning.safe_dt`
