@@ -97,11 +97,9 @@ class AdaptiveSlidingObserver(AdaptiveController):
 
     def _setup_parameterization(self, gains):
         super()._setup_parameterization(gains)
-        from thesis_ctl.tuning.adaptation import observer_targets, retarget_adaptation_gain
+        from thesis_ctl.tuning.adaptation import retarget_adaptation_gain
 
-        retarget_adaptation_gain(
-            self.robot, gains, self.param, key="Gamma_inv", targets=observer_targets()
-        )
+        retarget_adaptation_gain(self.robot, gains, self.param, key="Gamma_inv")
 
     def setup(self):
         g = self.gains

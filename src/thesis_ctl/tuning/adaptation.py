@@ -19,7 +19,6 @@ __all__ = [
     "DesignTargets",
     "adaptation_gain",
     "design_inertia",
-    "observer_targets",
     "pd_gains",
     "retarget_adaptation_gain",
 ]
@@ -151,29 +150,8 @@ def adaptation_gain(
     return 1.0 / (targets.adaptation_time * g)
 
 
-def observer_targets(targets: DesignTargets = DEFAULT_TARGETS) -> DesignTargets:
-    """The targets of the sliding-observer adaptive laws: τ_a raised to at least 1/(2ζω).
-
-    Their error system M Ṡ = −K2 S + Y θ̃, θ̃̇ = −Γ Yᵀ S has, for the design of
-    :func:`adaptation_gain` (Γ Yᵀ M⁻¹ Y ≈ (K2/M)/τ_a, K2/M ≈ k = 2ζω), the characteristic
-    polynomial s² + k s + k/τ_a: damping ζ_a = ½√(k τ_a), ½ at τ_a = 1/k. At the default
-    5 ms (ζ_a = 0.22) θ̂ overshoots from θ̂(0) = 0, and in these laws M̂(θ̂) is in the loop's
-    damping, K2 + ΛM̂(θ̂) (τ ∋ −M̂(θ̂)Λ(x̂2 − ṙ) − K2(x̂2 − ṙ)): on ur10_limited M̂(θ̂) lost
-    definiteness (λmin −0.36), λmin(M⁻¹(K2 + ΛM̂)) went from +32 to −251 1/s within 0.3 s and
-    observer_uncertainty diverged at 1.04 s (errata G6).
-    """
-    from dataclasses import replace
-
-    tau = max(targets.adaptation_time, 1.0 / (2.0 * targets.damping * targets.bandwidth))
-    return replace(targets, adaptation_time=tau)
-
-
 def retarget_adaptation_gain(
-    robot: Robot,
-    gains: dict,
-    param: Parameterization,
-    key: str = "kg",
-    targets: DesignTargets = DEFAULT_TARGETS,
+    robot: Robot, gains: dict, param: Parameterization, key: str = "kg"
 ) -> None:
     """If ``gains[key]`` is this arm's generic (``"auto"``) k_g and the law runs another
     parameterization (another p), replace it by the one designed for ``param`` (in place).
@@ -189,8 +167,6 @@ def retarget_adaptation_gain(
         return
     kd = pd_gains(robot)[1]
     for per in (True, False):
-        if np.array_equal(kg, adaptation_gain(robot, kd, targets, per_parameter=per)):
-            gains[key] = adaptation_gain(
-                robot, kd, targets, parameterization=param, per_parameter=per
-            )
+        if np.array_equal(kg, adaptation_gain(robot, kd, per_parameter=per)):
+            gains[key] = adaptation_gain(robot, kd, parameterization=param, per_parameter=per)
             return

@@ -50,7 +50,6 @@ from thesis_ctl.tuning.adaptation import (
     DesignTargets,
     adaptation_gain,
     design_inertia,
-    observer_targets,
     pd_gains,
     retarget_adaptation_gain,
 )
@@ -209,7 +208,7 @@ def sliding_observer_gains(robot: Robot, targets: DesignTargets = DEFAULT_TARGET
         "Lam": lam,
         "Lam1": lam1,
         "Lam2": 1.0,
-        "Gamma_inv": adaptation_gain(robot, kd, observer_targets(targets)),
+        "Gamma_inv": adaptation_gain(robot, kd, targets),
         "boundary_layer": lam1 / layer_rate(robot, kd, lam, lam1, targets),
     }
 
