@@ -300,24 +300,10 @@ def test_the_layer_rate_is_the_larger_of_its_two_bounds(arm, binding):
     assert (relay > T.observer_ratio * kappa) == (binding == "relay")
 
 
-def test_the_observer_family_adapts_at_one_over_two_zeta_omega(ur5):
-    """Γ⁻¹ of the sliding-observer laws is the PD family's per-parameter k_g (same K = K2 =
-    2ζωD) scaled by τ_a/τ_obs, τ_obs = 1/(2ζω) = 25 ms: the (S, θ̃) loop's damping
-    ζ_a = ½√(2ζω τ_a) is ½ (errata G6); k_g ∝ 1/τ_a."""
-    from thesis_ctl.tuning.adaptation import DEFAULT_TARGETS as T
-
-    kg_pd = np.asarray(make("whitcomb", ur5).gains["kg"], dtype=float)
-    gi = np.asarray(make("observer_uncertainty", ur5).gains["Gamma_inv"], dtype=float)
-    tau_obs = 1.0 / (2.0 * T.damping * T.bandwidth)
-    np.testing.assert_allclose(gi, kg_pd * T.adaptation_time / tau_obs, rtol=1e-12)
-    zeta_a = 0.5 * np.sqrt(2.0 * T.damping * T.bandwidth * tau_obs)
-    assert zeta_a == pytest.approx(0.5)
-
-
 def test_the_double_pendulum_runs_with_the_new_layer_and_diverged_with_g5s():
     """observer_tracking on the double pendulum's own model from θ̂ = θ*, 0.3 s at 10⁻⁴ s:
-    the generic design runs and tracks; G5's design (w = Λ1/(5κ), τ_a = 5 ms) diverged
-    within 0.1 s (errata G6) — the same run, only the layer and Γ⁻¹ differ."""
+    the generic design runs and tracks; G5's layer w = Λ1/(5κ) diverged within 0.1 s
+    (errata G6) — the same run, only the layer differs."""
     from thesis_ctl.tuning.design import velocity_loop_rate
     from thesis_ctl.tuning.references import reference_for
 
@@ -330,7 +316,6 @@ def test_the_double_pendulum_runs_with_the_new_layer_and_diverged_with_g5s():
     g = dict(law.gains)
     kappa = velocity_loop_rate(robot, _diag(g["K2"]), float(np.max(_diag(g["Lam"]))))
     g["boundary_layer"] = 1.0 / (5.0 * kappa)
-    g["Gamma_inv"] = np.asarray(g["Gamma_inv"]) * 5.0  # τ_a = 5 ms instead of 25
     old = make("observer_tracking", robot.copy(), **g)
     res = simulate(robot, old, ref, duration=0.3, dt=1e-4, theta0="true", raise_on_divergence=False)
     assert res.diverged
@@ -375,7 +360,6 @@ def test_a_law_that_diverges_at_every_probed_step_is_reported():
     g = dict(make("observer_tracking", robot).gains)
     kappa = velocity_loop_rate(robot, _diag(g["K2"]), float(np.max(_diag(g["Lam"]))))
     g["boundary_layer"] = 1.0 / (5.0 * kappa)
-    g["Gamma_inv"] = np.asarray(g["Gamma_inv"]) * 5.0
     law = make("observer_tracking", robot.copy(), **g)
     trace = probe_trace(law)
     assert trace and all(np.isinf(e) for _, e in trace)

@@ -205,7 +205,7 @@ class CanudasAdaptive(AdaptiveSlidingObserver):
     Λ1 = Λ2 = diag[0.1, 0.1], Γ1 = diag[0.001, 0.001], Γ2 = diag[10, 10], K2 = diag[200, 200],
     Γ⁻¹ = 17 I, Λ = diag[10, 1], σ = (1, 8, 8).
 
-    Elsewhere (:func:`thesis_ctl.tuning.design.law_gains`): K2, Λ, Γ⁻¹ (at τ_obs = 25 ms),
+    Elsewhere (:func:`thesis_ctl.tuning.design.law_gains`): K2, Λ, Γ⁻¹,
     Λ1 = Λ2 = 1 and the boundary layer w = Λ1/β (β = max(rκ, σ1/(εΛ1)), errata G6) as
     :class:`~thesis_ctl.controllers.proposed_observers.ObserverUncertainty`
     (:func:`~thesis_ctl.tuning.design.sliding_observer_gains`), Γ1 = 0.001, Γ2 = 0 (C4),

@@ -154,8 +154,7 @@ class ObserverUncertainty(AdaptiveSlidingObserver):
     observer ratio r of ``DesignTargets`` and D = diag M(q_home)): on the patch x̂2 ≈ q̇ and at
     θ̂ = θ* the loop is M ë + K2 ė + K2Λe ≈ 0, so K2 = 2ζωD and Λ = ω/(2ζ) give the PD family's
     poles (−ω where M ≈ D); Γ⁻¹ = k_g, one entry per parameter (:func:`adaptation_gain` with
-    K = K2, each parameter's mode at 1/τ_obs, τ_obs = max(τ_a, 1/(2ζω)) = 25 ms: the (S, θ̃)
-    loop's damping ½√(2ζωτ_obs) = ½, because M̂(θ̂) is in the damping K2 + ΛM̂(θ̂); errata G6);
+    K = K2, each parameter's mode at 1/τ_a);
     Λ1 = Λ2 = 1; the boundary layer w = Λ1/β, β = max(r κ, σ11/(εΛ1)), with
     κ = max_q λ(M⁻¹K2) + Λ the rate at which τ (through −K2 x̂2 − M̂Λx̂2) answers an observation
     error x̃2 — the low-pass Λ1 sat(x̃1/w) of x̃2 must be faster than that loop (at w = 10⁻³,
@@ -250,7 +249,7 @@ class ObserverTracking(ObserverUncertainty):
     Γe = Γ2 = diag[10, 10], K2 = diag[280, 280], Γ⁻¹ = 17 I8 — eight parameters: with
     ``parameterization="auto"`` on that arm the thesis regressor loses its J column
     (:class:`SubsetParameterization`). Elsewhere as :class:`ObserverUncertainty` (K2 = 2ζωD,
-    Λ = ω/(2ζ), Γ⁻¹ = k_g at τ_obs, w = Λ1/β) with Γeᵢᵢ = min(10, √(4.75 K2ᵢᵢ)), which meets the
+    Λ = ω/(2ζ), Γ⁻¹ = k_g, w = Λ1/β) with Γeᵢᵢ = min(10, √(4.75 K2ᵢᵢ)), which meets the
     a5.13 condition with a margin of 4 (μ = 1, λ = ω/(2ζ) = 10).
     """
 

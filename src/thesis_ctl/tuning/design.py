@@ -89,8 +89,7 @@ def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGET
       :func:`bounded_printed_gains` (errata G3);
     * accel's K3 = 0.01 D (a light acceleration feedback, as the thesis's first setting);
     * the sliding-observer adaptive laws (A4, A5, and [10]'s): :func:`sliding_observer_gains`
-      — K2 = 2ζωD, Λ = ω/(2ζ) (the PD family's loop on the patch), Γ⁻¹ = k_g designed with K2
-      and τ_a ≥ 1/(2ζω) (:func:`~thesis_ctl.tuning.adaptation.observer_targets`, errata G6),
+      — K2 = 2ζωD, Λ = ω/(2ζ) (the PD family's loop on the patch), Γ⁻¹ = k_g designed with K2,
       Λ1 = Λ2 = 1 (μ = Λ2Λ1⁻¹ = 1), boundary layer w = Λ1/β, β = :func:`layer_rate`
       = max(r κ, σ11/(ε Λ1)) (the observer r = ``observer_ratio`` times faster than the
       torque's answer κ to an x̃2, and the relay's move of x̃2 within 1/β at most ε =
@@ -189,10 +188,7 @@ def sliding_observer_gains(robot: Robot, targets: DesignTargets = DEFAULT_TARGET
       K_p = ω²D: both poles at −ω where M ≈ D). Λ stays a scalar: a per-joint Λ = K_p/K2 with
       the URDF damping (the PD family's ω²D + ωB, Λ₇ = 2318 on xarm7's wrist) made the laws
       diverge on xarm7 and z1 within 0.05 s from θ̂(0) = 0 (errata G5).
-    * Γ⁻¹ = k_g of :func:`adaptation_gain` with K = K2 (one entry per parameter) and the
-      adaptation time of :func:`~thesis_ctl.tuning.adaptation.observer_targets`,
-      max(τ_a, 1/(2ζω)): a damped (S, θ̃) loop, since M̂(θ̂) is in these laws' damping
-      K2 + ΛM̂(θ̂) (errata G6).
+    * Γ⁻¹ = k_g of :func:`adaptation_gain` with K = K2 (one entry per parameter, τ_a).
     * Λ1 = Λ2 = 1 (a patch |x̃2ᵢ| < 1 rad/s, μ = Λ2Λ1⁻¹ = 1).
     * boundary layer w = Λ1/β with β = :func:`layer_rate`: in the layer Λ1 sat(x̃1/w) is x̃2
       low-passed at β, which must outrun the loop κ through which the torque feeds x̃2 back
