@@ -300,11 +300,20 @@ def test_the_layer_rate_is_the_larger_of_its_two_bounds(arm, binding):
     assert (relay > T.observer_ratio * kappa) == (binding == "relay")
 
 
+def _g5_layer(gains: dict, robot) -> dict:
+    """``gains`` with G5's boundary layer w = Λ1/(5κ) (Λ1 = 1) in place of the current one."""
+    from thesis_ctl.tuning.design import velocity_loop_rate
+
+    g = dict(gains)
+    kappa = velocity_loop_rate(robot, _diag(g["K2"]), float(np.max(_diag(g["Lam"]))))
+    g["boundary_layer"] = 1.0 / (5.0 * kappa)
+    return g
+
+
 def test_the_double_pendulum_runs_with_the_new_layer_and_diverged_with_g5s():
     """observer_tracking on the double pendulum's own model from θ̂ = θ*, 0.3 s at 10⁻⁴ s:
     the generic design runs and tracks; G5's layer w = Λ1/(5κ) diverged within 0.1 s
     (errata G6) — the same run, only the layer differs."""
-    from thesis_ctl.tuning.design import velocity_loop_rate
     from thesis_ctl.tuning.references import reference_for
 
     robot = load_robot("double_pendulum")
@@ -313,10 +322,7 @@ def test_the_double_pendulum_runs_with_the_new_layer_and_diverged_with_g5s():
     res = simulate(robot, law, ref, duration=0.3, dt=1e-4, theta0="true", raise_on_divergence=False)
     assert not res.diverged
     assert float(np.max(res.e_pct)) < 10.0
-    g = dict(law.gains)
-    kappa = velocity_loop_rate(robot, _diag(g["K2"]), float(np.max(_diag(g["Lam"]))))
-    g["boundary_layer"] = 1.0 / (5.0 * kappa)
-    old = make("observer_tracking", robot.copy(), **g)
+    old = make("observer_tracking", robot.copy(), **_g5_layer(law.gains, robot))
     res = simulate(robot, old, ref, duration=0.3, dt=1e-4, theta0="true", raise_on_divergence=False)
     assert res.diverged
 
@@ -353,14 +359,14 @@ def test_a_law_that_diverges_at_every_probed_step_is_reported():
     """G5's design of observer_tracking on the double pendulum diverged on its own model at
     every step the probe tried; resolve_dt (run, compare, sweep) then warns that the gains,
     not the step, fail, and the gains command prints the same line."""
-    from thesis_ctl.tuning.design import velocity_loop_rate
     from thesis_ctl.tuning.step import probe_trace, resolve_dt
 
     robot = load_robot("double_pendulum")
-    g = dict(make("observer_tracking", robot).gains)
-    kappa = velocity_loop_rate(robot, _diag(g["K2"]), float(np.max(_diag(g["Lam"]))))
-    g["boundary_layer"] = 1.0 / (5.0 * kappa)
-    law = make("observer_tracking", robot.copy(), **g)
+    law = make(
+        "observer_tracking",
+        robot.copy(),
+        **_g5_layer(make("observer_tracking", robot).gains, robot),
+    )
     trace = probe_trace(law)
     assert trace and all(np.isinf(e) for _, e in trace)
     said: list[str] = []

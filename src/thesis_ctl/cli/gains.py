@@ -60,7 +60,7 @@ def cmd_gains(args) -> int:
             f"  probe (0.5 s on the model): dt {p['dt']:g} s → "
             + ("diverged" if e is None else f"worst-joint error {e:.3g} %")
         )
-    if rep["step_probe"] and all(p["worst_tracking_error_pct"] is None for p in rep["step_probe"]):
+    if rep["probe_diverged_everywhere"]:
         print(
             "  every probe run diverged on the law's own model: the gains, not the step, fail "
             "on this arm (the step above is the linear modes' only)"

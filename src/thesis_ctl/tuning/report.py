@@ -11,7 +11,13 @@ import numpy as np
 from thesis_ctl.controllers.base import Controller
 from thesis_ctl.tuning.bounds import arm_bounds
 from thesis_ctl.tuning.conditions import conditions
-from thesis_ctl.tuning.step import RK4_RADIUS, fastest_mode, probe_trace, safe_dt
+from thesis_ctl.tuning.step import (
+    RK4_RADIUS,
+    diverged_at_every_step,
+    fastest_mode,
+    probe_trace,
+    safe_dt,
+)
 
 __all__ = ["gains_report"]
 
@@ -30,13 +36,16 @@ def _plain(x: Any) -> Any:
 
 
 def gains_report(law: Controller) -> dict[str, Any]:
-    """{law, robot, gains, source, bounds, fastest_mode, safe_dt, step_probe, conditions} of a
-    built law (``step_probe``: the runs that confirmed the step of a law with sgn terms, each
-    step with its worst-joint error, None for a divergence; [] for a smooth law)."""
+    """{law, robot, gains, source, bounds, fastest_mode, safe_dt, step_probe,
+    probe_diverged_everywhere, conditions} of a built law (``step_probe``: the runs that
+    confirmed the step of a law with sgn terms, each step with its worst-joint error, None for
+    a divergence; [] for a smooth law; ``probe_diverged_everywhere``: every one of them
+    diverged, :func:`~thesis_ctl.tuning.step.diverged_at_every_step`)."""
     from thesis_ctl.controllers import printed_gains
 
     b = arm_bounds(law.robot)
     printed = bool(printed_gains(law.gains_id or law.id, law.robot.thesis_arm))
+    trace = probe_trace(law)
     return {
         "controller": law.id,
         "robot": law.robot.name,
@@ -47,8 +56,8 @@ def gains_report(law: Controller) -> dict[str, Any]:
         "linear_mode_dt": min(1e-3, RK4_RADIUS / (2.0 * lam)) if lam > 0 else 1e-3,
         "safe_dt": safe_dt(law),
         "step_probe": [
-            {"dt": d, "worst_tracking_error_pct": (e if np.isfinite(e) else None)}
-            for d, e in probe_trace(law)
+            {"dt": d, "worst_tracking_error_pct": (e if np.isfinite(e) else None)} for d, e in trace
         ],
+        "probe_diverged_everywhere": diverged_at_every_step(trace),
         "conditions": [c.to_dict() for c in conditions(law, b)],
     }

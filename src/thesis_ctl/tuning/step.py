@@ -43,6 +43,7 @@ from thesis_ctl.tuning.bounds import model_key, sample_configurations
 __all__ = [
     "RK4_RADIUS",
     "closed_loop_jacobian",
+    "diverged_at_every_step",
     "fastest_mode",
     "probe_step",
     "probe_trace",
@@ -237,6 +238,12 @@ def safe_dt(
     return dt
 
 
+def diverged_at_every_step(trace: list[tuple[float, float]]) -> bool:
+    """Whether every run of a probe trace (:func:`probe_trace`) diverged: the law's gains, not
+    its step, fail on its own model (False for an empty trace, a smooth law)."""
+    return bool(trace) and all(math.isinf(e) for _, e in trace)
+
+
 def resolve_dt(controller: Controller, dt: float | None, *, warn=None) -> float:
     """The step a command uses: ``dt`` if given, else :func:`safe_dt`.
 
@@ -246,16 +253,17 @@ def resolve_dt(controller: Controller, dt: float | None, *, warn=None) -> float:
     """
     import sys
 
+    say = warn or (lambda m: print(m, file=sys.stderr))
     safe = safe_dt(controller)
     trace = probe_trace(controller)  # cached: the runs behind `safe`
-    if trace and all(math.isinf(e) for _, e in trace):
+    if diverged_at_every_step(trace):
         msg = (
             f"thesis-ctl: warning: {controller.id} on {controller.robot.name} diverged on its own "
             f"model at every probed step ({trace[0][0]:.2g} down to {trace[-1][0]:.2g} s, runs "
             f"of {PROBE_DURATION:g} s): the gains, not the step, fail on this arm "
             "(`thesis-ctl gains` shows the probe and the conditions)"
         )
-        (warn or (lambda m: print(m, file=sys.stderr)))(msg)
+        say(msg)
     if dt is None:
         return safe
     if dt > safe * (1.0 + 1e-9):
@@ -268,5 +276,5 @@ def resolve_dt(controller: Controller, dt: float | None, *, warn=None) -> float:
             f"thesis-ctl: warning: --dt {dt:g} exceeds the safe step {safe:g} s of "
             f"{controller.id} on {controller.robot.name} ({why}); the run may diverge"
         )
-        (warn or (lambda m: print(m, file=sys.stderr)))(msg)
+        say(msg)
     return dt
