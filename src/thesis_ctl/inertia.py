@@ -8,6 +8,8 @@ needs the other's private parts:
 * :func:`point_mass_parameters`: the 10 parameters of a point mass (a payload);
 * :func:`slotine_li_kernel`: the exact Slotine–Li regressor Y(q, v, v_r, a_r) from two calls of
   Pinocchio's joint-torque regressor;
+* :func:`mass_matrix_of` and :func:`mass_form_gradient`: M(q) of any π (physical or not) and
+  the gradient of uᵀM(q)u in π, from the joint Jacobians (M is linear in π);
 * :func:`friction_columns`: the 2n friction columns of the plant convention
   M q̈ + C q̇ + g + B q̇ + F_c sgn(q̇) = τ (``docs/validation.md`` lists the rules; the columns'
   argument is discussed in :func:`friction_columns`).
@@ -24,6 +26,8 @@ __all__ = [
     "DYNAMIC_PARAMETER_NAMES",
     "FRICTION_PARAMETER_NAMES",
     "friction_columns",
+    "mass_form_gradient",
+    "mass_matrix_of",
     "parameter_names",
     "point_mass_parameters",
     "slotine_li_kernel",
@@ -138,3 +142,74 @@ def friction_columns(w: np.ndarray) -> np.ndarray:
     F.reshape(-1)[:: 2 * n + 1] = w  # F[i, i] = w[i]
     F.reshape(-1)[n :: 2 * n + 1] = np.sign(w)  # F[i, n + i] = sgn(w[i])
     return F
+
+
+def _local_jacobians(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
+    """The joint Jacobians J_j(q) in the joint frames (``LOCAL``), stacked: shape (n, 6, n)."""
+    pin.computeJointJacobians(model, data, q)
+    J = np.empty((model.nv, 6, model.nv))
+    for j in range(1, model.nv + 1):
+        J[j - 1] = pin.getJointJacobian(model, data, j, pin.LOCAL)
+    return J
+
+
+def mass_matrix_of(model: pin.Model, data: pin.Data, q: np.ndarray, pi: np.ndarray) -> np.ndarray:
+    """M(q) of the arm whose parameters are ``pi`` (10 per body, then armature), any values.
+
+    M(q) = Σ_j J_jᵀ I_j J_j + diag(armature), with J_j the Jacobian of body j in its joint frame
+    and I_j = [[m 1, −[h]×], [[h]×, I_o]] its spatial inertia (h = m c, I_o about the joint
+    origin), linear in π_j: no division by the mass, so zero or negative masses are allowed
+    (an adaptive estimate θ̂ need not be physical). Equal to ``pin.crba`` where π is physical.
+    Overwrites the Jacobians in ``data``.
+    """
+    n = model.nv
+    J = _local_jacobians(model, data, q)
+    P = np.asarray(pi, dtype=float)
+    B = P[: 10 * n].reshape(n, 10)
+    I6 = np.zeros((n, 6, 6))
+    m = B[:, 0]
+    I6[:, 0, 0] = m
+    I6[:, 1, 1] = m
+    I6[:, 2, 2] = m
+    hx, hy, hz = B[:, 1], B[:, 2], B[:, 3]
+    # upper right −[h]×, lower left [h]×
+    I6[:, 0, 4], I6[:, 0, 5], I6[:, 1, 5] = hz, -hy, hx
+    I6[:, 1, 3], I6[:, 2, 3], I6[:, 2, 4] = -hz, hy, -hx
+    I6[:, 4, 0], I6[:, 5, 0], I6[:, 5, 1] = hz, -hy, hx
+    I6[:, 3, 1], I6[:, 3, 2], I6[:, 4, 2] = -hz, hy, -hx
+    I6[:, 3, 3], I6[:, 4, 4], I6[:, 5, 5] = B[:, 4], B[:, 6], B[:, 9]
+    I6[:, 3, 4] = I6[:, 4, 3] = B[:, 5]
+    I6[:, 3, 5] = I6[:, 5, 3] = B[:, 7]
+    I6[:, 4, 5] = I6[:, 5, 4] = B[:, 8]
+    Jf = J.reshape(6 * n, n)
+    M = Jf.T @ np.matmul(I6, J).reshape(6 * n, n)
+    M[np.diag_indices(n)] += P[10 * n : 11 * n]
+    return M
+
+
+def mass_form_gradient(
+    model: pin.Model, data: pin.Data, q: np.ndarray, u: np.ndarray
+) -> np.ndarray:
+    """∂(uᵀ M(q; π) u)/∂π, shape (11 n,): uᵀMu is linear in π, so this is also uᵀM(q; e_k)u.
+
+    With ν_j = J_j u = (v, ω) in body j's joint frame, ν_jᵀ I_j ν_j = m|v|² + 2h·(v × ω) + ωᵀI_oω,
+    so body j's 10 entries are [|v|², 2(v × ω), ωx², 2ωxωy, ωy², 2ωxωz, 2ωyωz, ωz²] (Pinocchio's
+    order, :data:`DYNAMIC_PARAMETER_NAMES`), and the armature entries are u∘u. ``u`` of shape
+    (n, k) gives the k gradients as rows, shape (k, 11 n). Overwrites the Jacobians in ``data``.
+    """
+    n = model.nv
+    U = np.asarray(u, dtype=float)
+    U2 = U.reshape(n, -1)
+    nu = np.einsum("jai,ik->kja", _local_jacobians(model, data, q), U2)  # (k, n, 6)
+    v, w = nu[..., :3], nu[..., 3:]
+    cols = np.empty((*nu.shape[:2], 10))
+    cols[..., 0] = np.einsum("kja,kja->kj", v, v)
+    cols[..., 1:4] = 2.0 * np.cross(v, w)
+    cols[..., 4] = w[..., 0] * w[..., 0]
+    cols[..., 5] = 2.0 * w[..., 0] * w[..., 1]
+    cols[..., 6] = w[..., 1] * w[..., 1]
+    cols[..., 7] = 2.0 * w[..., 0] * w[..., 2]
+    cols[..., 8] = 2.0 * w[..., 1] * w[..., 2]
+    cols[..., 9] = w[..., 2] * w[..., 2]
+    out = np.concatenate([cols.reshape(len(nu), -1), (U2 * U2).T], axis=1)
+    return out[0] if U.ndim == 1 else out

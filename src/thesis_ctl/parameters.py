@@ -23,6 +23,8 @@ from thesis_ctl.errors import ModelError, UnknownNameError
 from thesis_ctl.inertia import (
     FRICTION_PARAMETER_NAMES,
     friction_columns,
+    mass_form_gradient,
+    mass_matrix_of,
     point_mass_parameters,
     slotine_li_kernel,
 )
@@ -240,6 +242,23 @@ class Parameterization:
             cols.append(Y @ theta + known - g_hat)
         return np.column_stack(cols)
 
+    def mass_matrix(self, q, theta) -> np.ndarray:
+        """M̂(q) as a matrix, column k = M̂(q) e_k (n + 1 regressor calls here; the standard and
+        base parameterizations override it with one Jacobian pass)."""
+        g_hat = self.gravity(q, theta)
+        return np.column_stack([self.mass_times(q, e_k, theta, g_hat) for e_k in np.eye(self.n)])
+
+    def mass_form_gradient(self, q, u) -> np.ndarray:
+        """∂(uᵀM̂(q)u)/∂θ, shape (p,): uᵀ[Y(q, 0, 0, u) − Y(q, 0, 0, 0)] (M̂ is linear in θ).
+        ``u`` of shape (n, k): the k gradients as rows, shape (k, p)."""
+        U = np.asarray(u, dtype=float)
+        Y0, _ = self.regress(q, self._zero, self._zero, self._zero)
+        rows = [
+            uk @ (self.regress(q, self._zero, self._zero, uk)[0] - Y0)
+            for uk in U.reshape(self.n, -1).T
+        ]
+        return rows[0] if U.ndim == 1 else np.array(rows)
+
 
 class StandardParameterization(Parameterization):
     """θ = π (10 per body + armature): :meth:`Robot.slotine_li_regressor`."""
@@ -256,6 +275,12 @@ class StandardParameterization(Parameterization):
 
     def theta_star(self, plant: Robot) -> np.ndarray:
         return plant.parameters()
+
+    def mass_matrix(self, q, theta):
+        return mass_matrix_of(self.robot.model, self.robot.data, q, theta)
+
+    def mass_form_gradient(self, q, u):
+        return mass_form_gradient(self.robot.model, self.robot.data, q, u)
 
 
 class BaseParameterization(Parameterization):
@@ -276,6 +301,16 @@ class BaseParameterization(Parameterization):
 
     def theta_star(self, plant: Robot) -> np.ndarray:
         return self.base.K @ plant.parameters()
+
+    # Y_b = Y[:, independent], so the arm with β = θ is the one with π[independent] = θ, π = 0
+    # elsewhere (not physical in general, which M̂ does not need).
+    def mass_matrix(self, q, theta):
+        pi = np.zeros(self.robot.n_parameters)
+        pi[self.idx] = theta
+        return mass_matrix_of(self.robot.model, self.robot.data, q, pi)
+
+    def mass_form_gradient(self, q, u):
+        return mass_form_gradient(self.robot.model, self.robot.data, q, u)[..., self.idx]
 
 
 class ThesisParameterization(Parameterization):
@@ -375,6 +410,13 @@ class FrictionParameterization(Parameterization):
 
     def coriolis_matrix(self, q, w, theta, g_hat=None) -> np.ndarray:
         return self.rigid.coriolis_matrix(q, w, np.asarray(theta)[: self.rigid.p], g_hat)
+
+    def mass_matrix(self, q, theta) -> np.ndarray:
+        return self.rigid.mass_matrix(q, np.asarray(theta)[: self.rigid.p])
+
+    def mass_form_gradient(self, q, u) -> np.ndarray:
+        c = self.rigid.mass_form_gradient(q, u)
+        return np.concatenate([c, np.zeros((*c.shape[:-1], 2 * self.n))], axis=-1)
 
 
 def hand_regressor_for(robot: Robot):

@@ -10,7 +10,7 @@ from thesis_ctl.controllers.base import Controller, Reference3
 from thesis_ctl.parameters import Parameterization, make_parameterization
 from thesis_ctl.robot import Robot
 
-__all__ = ["AdaptiveController", "generic_pd", "mid_range_mass"]
+__all__ = ["AdaptiveController", "generic_pd", "inertia_floor_projection", "mid_range_mass"]
 
 
 class AdaptiveController(Controller):
@@ -59,6 +59,56 @@ class AdaptiveController(Controller):
 
     def theta_star(self, plant: Robot) -> np.ndarray:
         return self.param.theta_star(plant)
+
+
+def inertia_floor_projection(
+    param: Parameterization,
+    q: np.ndarray,
+    theta_hat: np.ndarray,
+    theta_hat_dot: np.ndarray,
+    gamma_inv: np.ndarray,
+    floor: float,
+) -> np.ndarray:
+    r"""θ̂̇ without the part that would push M̂(q; θ̂) below ``floor`` (not in the thesis).
+
+    For each eigenpair (μ_i, u_i) of M̂(q; θ̂) with μ_i < 2 m (m = ``floor``), let
+    c_i = ∂(u_iᵀM̂u_i)/∂θ (:meth:`Parameterization.mass_form_gradient`). If c_iᵀθ̂̇ < 0 (the
+    adaptation lowers u_iᵀM̂u_i), remove that part in Γ's metric, in order of μ_i:
+
+    .. math::
+
+        \dot{\hat	heta} \leftarrow \dot{\hat	heta}
+            - f_i\,rac{\Gamma^{-1}c_i\,c_i^T\dot{\hat	heta}}{c_i^T\Gamma^{-1}c_i},
+        \qquad f_i = \minigl(1, (2m - \mu_i)/migr),
+
+    the smooth projection operator (a band [m, 2m] instead of a switch). Why it keeps the
+    laws' Lyapunov argument: if λ_min(M(q)) ≥ 2m for the true θ*, then, u_iᵀM̂u_i being linear
+    in θ, c_iᵀθ̃ = u_iᵀM̂u_i − u_iᵀMu_i ≤ μ_i − 2m < 0, so each removal changes the adaptation
+    term θ̃ᵀΓθ̂̇ of V̇ by −f_i(c_iᵀθ̃)(c_iᵀθ̂̇)/(c_iᵀΓ⁻¹c_i) ≤ 0: V̇ is never larger than without
+    the projection. Returns ``theta_hat_dot`` itself when ``floor`` ≤ 0 or no eigenvalue is
+    below 2m. Docs: ``docs/thesis-errata.md`` G8.
+    """
+    if floor <= 0.0:
+        return theta_hat_dot
+    Mh = param.mass_matrix(q, theta_hat)
+    Mh = 0.5 * (Mh + Mh.T)
+    try:  # the common case, M̂ ≻ 2m: one Cholesky factorisation instead of eigh
+        np.linalg.cholesky(Mh - (2.0 * floor) * np.eye(len(Mh)))
+        return theta_hat_dot
+    except np.linalg.LinAlgError:
+        pass
+    mu, U = np.linalg.eigh(Mh)
+    low = np.flatnonzero(mu < 2.0 * floor)
+    if low.size == 0:
+        return theta_hat_dot
+    C = np.atleast_2d(param.mass_form_gradient(q, U[:, low]))
+    out = theta_hat_dot
+    for c, m_i in zip(C, mu[low], strict=True):
+        cd = float(c @ out)
+        if cd < 0.0:
+            gc = gamma_inv * c
+            out = out - (min(1.0, (2.0 * floor - m_i) / floor) * cd / float(c @ gc)) * gc
+    return out
 
 
 def generic_pd(robot: Robot, omega: float = 10.0, zeta: float = 1.0) -> tuple[np.ndarray, ...]:

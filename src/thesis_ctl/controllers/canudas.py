@@ -17,7 +17,11 @@ from contextlib import contextmanager
 import numpy as np
 import pinocchio as pin
 
-from thesis_ctl.controllers.adaptive import AdaptiveController, generic_pd
+from thesis_ctl.controllers.adaptive import (
+    AdaptiveController,
+    generic_pd,
+    inertia_floor_projection,
+)
 from thesis_ctl.controllers.base import Controller, Gain, norm, sgn
 
 __all__ = ["AdaptiveSlidingObserver", "CanudasAdaptive", "CanudasNonlinear"]
@@ -87,6 +91,11 @@ class AdaptiveSlidingObserver(AdaptiveController):
         "Gamma2": Gain("diag", "nonnegative", doc="Γ2: linear x̃1 gain of the x̂2 equation"),
         "Gamma_inv": Gain("param", doc="Γ⁻¹: adaptation gain (p×p diagonal)"),
         "boundary_layer": Gain("scalar", "nonnegative", doc="sat width instead of sgn (0 = sgn)"),
+        "M_floor": Gain(
+            "scalar",
+            "nonnegative",
+            doc="m of the projection keeping M̂(θ̂) ⪰ m (not in the thesis; 0 = off, errata G8)",
+        ),
     }
 
     @property
@@ -112,6 +121,7 @@ class AdaptiveSlidingObserver(AdaptiveController):
         self._gi = g["Gamma_inv"]
         self._ge = g["Gamma_e"] if "Gamma_e" in g else None
         self._bl = g["boundary_layer"]
+        self._m_floor = g["M_floor"]
         sl = self.state_slices()
         self._th, self._x1, self._x2 = sl["theta_hat"], sl["x1_hat"], sl["x2_hat"]
 
@@ -165,6 +175,8 @@ class AdaptiveSlidingObserver(AdaptiveController):
         S_eq = Sp - l1s
         Ya, _ = self.param.regress(q, x2h - l1s, qr_d, qr_dd + lam * l1s)
         th_dot = -self._gi * (Ya.T @ S_eq)
+        if self._m_floor > 0.0:  # not in the thesis (errata G8)
+            th_dot = inertia_floor_projection(self.param, q, th, th_dot, self._gi, self._m_floor)
         # Wᵀ S_eq with W = −M̂Λ + Ĉ(x1, q̇_r) − K2 (M̂ symmetric, Λ and K2 diagonal)
         g_hat = self.param.gravity(q, th)
         WtS = (

@@ -75,6 +75,17 @@ class SubsetParameterization(Parameterization):
     def theta_star(self, plant: Robot) -> np.ndarray:
         return np.asarray(self.base.theta_star(plant), dtype=float)[self.idx]
 
+    def _full(self, theta) -> np.ndarray:
+        full = np.zeros(self.base.p)
+        full[self.idx] = theta
+        return full
+
+    def mass_matrix(self, q, theta):
+        return self.base.mass_matrix(q, self._full(theta))
+
+    def mass_form_gradient(self, q, u):
+        return self.base.mass_form_gradient(q, u)[..., self.idx]
+
     def describe(self) -> str:
         return f"{self.base.describe()} without {', '.join(self.dropped)}, p = {self.p}"
 

@@ -195,6 +195,13 @@ def sliding_observer_gains(robot: Robot, targets: DesignTargets = DEFAULT_TARGET
       (β = 1000 1/s, the previous w = 10⁻³, is below κ = 1.3·10³ on xarm7 and z1: divergence)
       and keep the relay's move of x̃2 within 1/β a small part of the patch. β is then the
       loop's fastest mode and sets :func:`~thesis_ctl.tuning.safe_dt`.
+    * M_floor = ``mass_floor_fraction`` · λ_min (¼ of the model's sampled λ_min(M), which
+      already carries the bounds' margin): the adaptation is projected so that M̂(q; θ̂) keeps
+      its eigenvalues above M_floor (:func:`~thesis_ctl.controllers.adaptive.
+      inertia_floor_projection`, not in the thesis). Its premise, λ_min(M) ≥ 2 M_floor for the
+      true arm, then holds for a plant down to half the model's smallest inertia. Without it
+      θ̂ from 0 drifted to an indefinite M̂ (λ_min −0.36) on ur10_limited, where −Wᵀ and the
+      torque feed the observer error back through M̂, and the wrist ran away (errata G8).
     """
     _, kd = pd_gains(robot, targets)
     lam = targets.bandwidth / (2.0 * targets.damping)
@@ -206,6 +213,7 @@ def sliding_observer_gains(robot: Robot, targets: DesignTargets = DEFAULT_TARGET
         "Lam2": 1.0,
         "Gamma_inv": adaptation_gain(robot, kd, targets),
         "boundary_layer": lam1 / layer_rate(robot, kd, lam, lam1, targets),
+        "M_floor": targets.mass_floor_fraction * arm_bounds(robot).lam_min,
     }
 
 
