@@ -399,3 +399,69 @@ def test_runs_five_seconds_on_other_arms(law_id, arm, request):
         assert np.all(np.abs(res.e).max(axis=0) <= 0.1 * np.abs(res.r).max(axis=0))
     else:
         assert np.abs(res.e).max() < 0.05
+
+
+def test_inertia_floor_projection_never_raises_the_adaptation_term_of_V():
+    """G8: with λmin(M(q; θ*)) ≥ 2m, the projected θ̂̇ has θ̃ᵀΓθ̂̇ no larger than the law's (so
+    V̇ is no larger); it is the law's own θ̂̇ where M̂ ≻ 2m; and where only one eigenvalue of M̂ is
+    below m, the projected rate no longer lowers it (c₁ᵀθ̂̇ ≥ 0)."""
+    from thesis_ctl.controllers.adaptive import inertia_floor_projection
+    from thesis_ctl.tuning.bounds import arm_bounds
+
+    robot = load_robot("ur5")
+    par = make_parameterization(robot, "base")
+    th_star = par.theta_star(robot)
+    floor = 0.25 * arm_bounds(robot).lam_min
+    rng = np.random.default_rng(11)
+    gi = rng.uniform(0.5, 2.0, par.p) * 1e2
+    n_active = 0
+    for k in range(40):
+        q = robot.random_state(rng)[0]
+        assert np.linalg.eigvalsh(robot.M(q))[0] >= 2 * floor
+        th = th_star * rng.uniform(-0.5, 1.5, par.p) if k % 4 else th_star.copy()
+        th_dot = rng.standard_normal(par.p) * gi
+        out = inertia_floor_projection(par, q, th, th_dot, gi, floor)
+        mu = np.linalg.eigvalsh(par.mass_matrix(q, th))
+        if mu[0] >= 2 * floor:
+            assert out is th_dot
+            continue
+        n_active += not np.array_equal(out, th_dot)
+        tt = th - th_star
+        assert tt @ (out / gi) <= tt @ (th_dot / gi) + 1e-9 * abs(tt @ (th_dot / gi))
+    assert n_active >= 5
+    # one eigenvalue below m: shift θ* along −Γ⁻¹c of M*'s lowest eigenvector at q
+    q = robot.random_state(rng)[0]
+    mu, U = np.linalg.eigh(robot.M(q))
+    c = par.mass_form_gradient(q, U[:, 0])
+    th = th_star - gi * c * ((mu[0] - 0.5 * floor) / (c @ (gi * c)))
+    mu_h = np.linalg.eigvalsh(par.mass_matrix(q, th))
+    assert mu_h[0] < floor <= 2 * floor < mu_h[1]
+    c_h = par.mass_form_gradient(q, np.linalg.eigh(par.mass_matrix(q, th))[1][:, 0])
+    out = inertia_floor_projection(par, q, th, -gi * c_h, gi, floor)
+    assert c_h @ out >= -1e-9 * (c_h @ (gi * c_h))
+
+
+def test_projection_keeps_ur10_limited_from_running_away():
+    """G8: on ur10_limited from θ̂(0) = 0, M̂(θ̂) of observer_uncertainty went indefinite without
+    the projection and the wrist ran away (1.04 s in the 3 s matrix); with the designed M_floor
+    the run tracks. (observer_tracking from ½θ*, which ran away at 2.78 s, is in the matrix.)"""
+    from thesis_ctl.experiments import RunSpec, run_one
+
+    outs = {
+        floor: run_one(
+            RunSpec(
+                key="g8",
+                robot="ur10_limited",
+                law="observer_uncertainty",
+                trajectory=None,
+                duration=1.3,
+                dt=1.7e-4,
+                theta0="zero",
+                gains={} if floor else {"M_floor": 0.0},
+            )
+        )
+        for floor in (True, False)
+    }
+    assert outs[False].status == "diverged"
+    assert outs[True].status == "ok", outs[True].divergence
+    assert max(outs[True].metrics["tracking_error_pct"]) < 2.0

@@ -559,3 +559,41 @@ def test_friction_parameterization(spec, panda, rng):
         np.testing.assert_allclose(par.gravity(q, theta), r.g(q), atol=1e-9)
         np.testing.assert_allclose(par.mass_times(q, a_r, theta), r.M(q) @ a_r, atol=1e-9)
         np.testing.assert_allclose(par.coriolis_matrix(q, v, theta), r.C(q, v), atol=1e-9)
+
+
+@pytest.mark.parametrize("arm", ["ur5", "panda", "thesis_3dof"])
+def test_mass_matrix_of_any_parameters_is_linear_and_matches_crba_and_the_regressor(arm):
+    """inertia.mass_matrix_of / mass_form_gradient (the Jacobian form Σ JᵀIJ + diag(armature))
+    against pin.crba at the arm's own π, and against the joint-torque regressor's
+    [Y(q, 0, a) − Y(q, 0, 0)]π = M(q; π)a at random, non-physical π."""
+    from thesis_ctl import load_robot
+    from thesis_ctl.inertia import mass_form_gradient, mass_matrix_of
+    from thesis_ctl.parameters import Parameterization, make_parameterization
+
+    robot = load_robot(arm)
+    rng = np.random.default_rng(5)
+    z = np.zeros(robot.n)
+    for _ in range(3):
+        q = robot.random_state(rng)[0]
+        np.testing.assert_allclose(
+            mass_matrix_of(robot.model, robot.data, q, robot.parameters()), robot.M(q), atol=1e-12
+        )
+        pi = rng.standard_normal(robot.n_parameters)
+        M = mass_matrix_of(robot.model, robot.data, q, pi)
+        U = rng.standard_normal((robot.n, 2))
+        Y0 = robot.regressor(q, z, z)
+        for u in U.T:
+            np.testing.assert_allclose(M @ u, (robot.regressor(q, z, u) - Y0) @ pi, atol=1e-11)
+        C = mass_form_gradient(robot.model, robot.data, q, U)
+        np.testing.assert_allclose(C @ pi, np.einsum("ik,ij,jk->k", U, M, U), atol=1e-11)
+        for spec in ("base", "standard", "base+friction"):
+            par = make_parameterization(robot, spec)
+            th = rng.standard_normal(par.p)
+            np.testing.assert_allclose(
+                par.mass_matrix(q, th), Parameterization.mass_matrix(par, q, th), atol=1e-11
+            )
+            np.testing.assert_allclose(
+                par.mass_form_gradient(q, U),
+                Parameterization.mass_form_gradient(par, q, U),
+                atol=1e-11,
+            )

@@ -71,6 +71,12 @@ class AdaptiveSlidingObserver(AdaptiveController):
     S'W x̃2 in V̇ cancels only against −x̃2ᵀWᵀS), and v is φ times the **unit** vector
     Λ1 sgn(x̃1)/‖Λ1 sgn(x̃1)‖ (the print divides by λ1; (a4.8) divides x̃2 by ‖x̃2‖).
     Subclasses choose φ and the bracketed terms.
+
+    Not in the thesis (errata G8): with ``M_floor`` = m > 0, θ̂̇ is projected so that the
+    adaptation never lowers an eigenvalue of M̂(x1; θ̂) that is below 2m
+    (:func:`~thesis_ctl.controllers.adaptive.inertia_floor_projection`). M̂ enters the observer
+    through W and the torque; the projection leaves V̇ no larger wherever λmin(M) ≥ 2m for the
+    true arm. Off (m = 0) with the printed gains; m = ¼ λmin of the model's M elsewhere.
     """
 
     measures = ("q",)
@@ -222,7 +228,8 @@ class CanudasAdaptive(AdaptiveSlidingObserver):
     :class:`~thesis_ctl.controllers.proposed_observers.ObserverUncertainty`
     (:func:`~thesis_ctl.tuning.design.sliding_observer_gains`), Γ1 = 0.001, Γ2 = 0 (C4),
     σ0 = 1, σ1 = max‖M⁻¹g‖ (errata F1) and σ2 = 0.02 (the σ12 of 4.2.1: σ2 = 8 makes the
-    relay ρ ≈ 8‖τ‖, which diverged on ur5 at 0.69 s; errata G5).
+    relay ρ ≈ 8‖τ‖, which diverged on ur5 at 0.69 s; errata G5), and M_floor = ¼ λmin(M)
+    (the projection of θ̂ of errata G8, not in the thesis).
     """
 
     id = "canudas_adaptive"

@@ -12,7 +12,8 @@ Encoded: the positivity of Whitcomb's and the acceleration law's Lyapunov functi
 premise of A1); A3's bounds and region of the bounded form (and, for its printed form, the
 premise W θ* = model term, which 5.15's W cannot meet on an arm with gravity); A4's
 uncertainty bound ρ ≥ ‖r̈ − ẋ₂‖ (through the φ coefficients), the printed 4.37a and its
-corrected form; A5's corrected a5.13. Other laws report none (``conditions`` returns an empty
+corrected form; A5's corrected a5.13; and, where the projection of θ̂ is on (``M_floor`` > 0,
+errata G8, not in the thesis), its premise λmin(M) ≥ 2·M_floor. Other laws report none (``conditions`` returns an empty
 list and says so in the CLI): their appendix conditions involve quantities (α₁, r_m, ...) the
 thesis does not define from the model alone.
 """
@@ -212,7 +213,25 @@ def _observer_a4(law: Controller, b: ArmBounds) -> list[Condition]:
             0.25,
         )
     )
-    return out
+    return out + _floor_premise(law, b)
+
+
+def _floor_premise(law: Controller, b: ArmBounds) -> list[Condition]:
+    """The premise of the M̂ ⪰ M_floor projection (not in the thesis, errata G8), if it is on."""
+    floor = float(law.gains.get("M_floor", 0.0))
+    if floor <= 0.0:
+        return []
+    return [
+        _cond(
+            "projection keeps V̇",
+            "errata G8 (not in the thesis)",
+            "λmin(M) ≥ 2·M_floor (θ* inside the projection's band)",
+            b.lam_min,
+            2.0 * floor,
+            strict=False,
+            note="for the model's M; the plant's must meet it too",
+        )
+    ]
 
 
 def _observer_a5(law: Controller, b: ArmBounds) -> list[Condition]:
