@@ -13,9 +13,9 @@ premise of A1); A3's bounds and region of the bounded form (and, for its printed
 premise W θ* = model term, which 5.15's W cannot meet on an arm with gravity); A4's
 uncertainty bound ρ ≥ ‖r̈ − ẋ₂‖ (through the φ coefficients), the printed 4.37a and its
 corrected form; A5's corrected a5.13; and, where the projection of θ̂ is on (``M_floor`` > 0,
-errata G8, not in the thesis), its premise λmin(M) ≥ 2·M_floor. Other laws report none (``conditions`` returns an empty
-list and says so in the CLI): their appendix conditions involve quantities (α₁, r_m, ...) the
-thesis does not define from the model alone.
+errata G8, not in the thesis), its premise λmin(M) ≥ 2·M_floor. Other laws report none
+(``conditions`` returns an empty list and says so in the CLI): their appendix conditions
+involve quantities (α₁, r_m, ...) the thesis does not define from the model alone.
 """
 
 from __future__ import annotations
