@@ -77,9 +77,9 @@ def inertia_floor_projection(
 
     .. math::
 
-        \dot{\hat	heta} \leftarrow \dot{\hat	heta}
-            - f_i\,rac{\Gamma^{-1}c_i\,c_i^T\dot{\hat	heta}}{c_i^T\Gamma^{-1}c_i},
-        \qquad f_i = \minigl(1, (2m - \mu_i)/migr),
+        \dot{\hat\theta} \leftarrow \dot{\hat\theta}
+            - f_i\,\frac{\Gamma^{-1}c_i\,c_i^T\dot{\hat\theta}}{c_i^T\Gamma^{-1}c_i},
+        \qquad f_i = \min\bigl(1, (2m - \mu_i)/m\bigr),
 
     the smooth projection operator (a band [m, 2m] instead of a switch). Why it keeps the
     laws' Lyapunov argument: if λ_min(M(q)) ≥ 2m for the true θ*, then, u_iᵀM̂u_i being linear
