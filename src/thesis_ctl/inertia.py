@@ -144,6 +144,36 @@ def friction_columns(w: np.ndarray) -> np.ndarray:
     return F
 
 
+def _spatial_inertia_map() -> np.ndarray:
+    """(36, 10): the spatial inertia (Pinocchio's (linear, angular) order), flattened, as a
+    linear map of the 10 dynamic parameters [m, mc, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (no division
+    by m, so it is valid for any, even non-physical, parameter values)."""
+    A = np.zeros((6, 6, 10))
+    A[0, 0, 0] = A[1, 1, 0] = A[2, 2, 0] = 1.0
+    S = np.zeros((3, 3, 3))  # skew(h) = S @ h
+    S[0, 1, 2], S[0, 2, 1] = -1.0, 1.0
+    S[1, 0, 2], S[1, 2, 0] = 1.0, -1.0
+    S[2, 0, 1], S[2, 1, 0] = -1.0, 1.0
+    A[:3, 3:, 1:4] = -S
+    A[3:, :3, 1:4] = S
+    for (i, j), k in {
+        (0, 0): 4,
+        (0, 1): 5,
+        (1, 0): 5,
+        (1, 1): 6,
+        (0, 2): 7,
+        (2, 0): 7,
+        (1, 2): 8,
+        (2, 1): 8,
+        (2, 2): 9,
+    }.items():
+        A[3 + i, 3 + j, k] = 1.0
+    return A.reshape(36, 10)
+
+
+_PHI_MAP = _spatial_inertia_map()
+
+
 def _local_jacobians(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
     """The joint Jacobians J_j(q) in the joint frames (``LOCAL``), stacked: shape (n, 6, n)."""
     pin.computeJointJacobians(model, data, q)
@@ -165,22 +195,7 @@ def mass_matrix_of(model: pin.Model, data: pin.Data, q: np.ndarray, pi: np.ndarr
     n = model.nv
     J = _local_jacobians(model, data, q)
     P = np.asarray(pi, dtype=float)
-    B = P[: 10 * n].reshape(n, 10)
-    I6 = np.zeros((n, 6, 6))
-    m = B[:, 0]
-    I6[:, 0, 0] = m
-    I6[:, 1, 1] = m
-    I6[:, 2, 2] = m
-    hx, hy, hz = B[:, 1], B[:, 2], B[:, 3]
-    # upper right −[h]×, lower left [h]×
-    I6[:, 0, 4], I6[:, 0, 5], I6[:, 1, 5] = hz, -hy, hx
-    I6[:, 1, 3], I6[:, 2, 3], I6[:, 2, 4] = -hz, hy, -hx
-    I6[:, 4, 0], I6[:, 5, 0], I6[:, 5, 1] = hz, -hy, hx
-    I6[:, 3, 1], I6[:, 3, 2], I6[:, 4, 2] = -hz, hy, -hx
-    I6[:, 3, 3], I6[:, 4, 4], I6[:, 5, 5] = B[:, 4], B[:, 6], B[:, 9]
-    I6[:, 3, 4] = I6[:, 4, 3] = B[:, 5]
-    I6[:, 3, 5] = I6[:, 5, 3] = B[:, 7]
-    I6[:, 4, 5] = I6[:, 5, 4] = B[:, 8]
+    I6 = (_PHI_MAP @ P[: 10 * n].reshape(n, 10).T).T.reshape(n, 6, 6)
     Jf = J.reshape(6 * n, n)
     M = Jf.T @ np.matmul(I6, J).reshape(6 * n, n)
     M[np.diag_indices(n)] += P[10 * n : 11 * n]

@@ -9,74 +9,22 @@
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
-from thesis_ctl.parameters import (
-    BaseParameterization,
-    Parameterization,
-    StandardParameterization,
-)
+from thesis_ctl.parameters import Parameterization
 from thesis_ctl.robot import Robot
 
 __all__ = ["dynamics_bounds", "estimated_mass_matrix"]
 
 
-def _spatial_inertia_map() -> np.ndarray:
-    """(6, 6, 10): the spatial inertia (Pinocchio's (linear, angular) order) as a linear map
-    of the 10 dynamic parameters [m, mc, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (no division by m, so
-    it is valid for any, even non-physical, parameter values)."""
-    A = np.zeros((6, 6, 10))
-    A[0, 0, 0] = A[1, 1, 0] = A[2, 2, 0] = 1.0
-    S = np.zeros((3, 3, 3))  # skew(h) = S @ h
-    S[0, 1, 2], S[0, 2, 1] = -1.0, 1.0
-    S[1, 0, 2], S[1, 2, 0] = 1.0, -1.0
-    S[2, 0, 1], S[2, 1, 0] = -1.0, 1.0
-    A[:3, 3:, 1:4] = -S
-    A[3:, :3, 1:4] = S
-    for (i, j), k in {
-        (0, 0): 4,
-        (0, 1): 5,
-        (1, 0): 5,
-        (1, 1): 6,
-        (0, 2): 7,
-        (2, 0): 7,
-        (1, 2): 8,
-        (2, 1): 8,
-        (2, 2): 9,
-    }.items():
-        A[3 + i, 3 + j, k] = 1.0
-    return A.reshape(36, 10)
-
-
-_PHI_MAP = _spatial_inertia_map()
-
-
 def estimated_mass_matrix(param: Parameterization, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """M̂(q) of the model whose parameters (in ``param``) are θ, exactly, for any θ.
+    """M̂(q) of the model whose parameters (in ``param``) are θ, exactly, for any θ, symmetrised.
 
-    For the standard and base parameterizations (θ = π, or θ = π restricted to the base
-    columns, the others zero) it is Σ_b J_bᵀ Φ(π̂_b) J_b + diag(armature) with J_b the body
-    Jacobians (one kinematics pass); otherwise column by column, M̂ e_k = Y(q, 0, 0, e_k) θ − ĝ.
+    :meth:`Parameterization.mass_matrix`: for the standard and base parameterizations (and the
+    ones built on them: friction, a subset) Σ_b J_bᵀ Φ(π̂_b) J_b + diag(armature) with J_b the
+    body Jacobians (one kinematics pass, :func:`thesis_ctl.inertia.mass_matrix_of`); otherwise
+    column by column, M̂ e_k = Y(q, 0, 0, e_k) θ − ĝ.
     """
-    n = param.n
-    # keyed on the class, not on `kind`: a SubsetParameterization copies its base's kind, not
-    # its column layout, so it takes the column route
-    if type(param) in (BaseParameterization, StandardParameterization):
-        robot = param.robot
-        if isinstance(param, BaseParameterization):
-            pi = np.zeros(robot.n_parameters)
-            pi[param.idx] = theta
-        else:
-            pi = np.asarray(theta, dtype=float)
-        model, data = robot.model, robot.data
-        pin.computeJointJacobians(model, data, q)
-        J = np.stack([pin.getJointJacobian(model, data, j, pin.LOCAL) for j in range(1, n + 1)])
-        Phi = (_PHI_MAP @ pi[: 10 * n].reshape(n, 10).T).T.reshape(n, 6, 6)
-        M = np.einsum("bki,bkj->ij", J, Phi @ J)
-        M[np.diag_indices(n)] += pi[10 * n : 11 * n]
-        return 0.5 * (M + M.T)
-    g_hat = param.gravity(q, theta)
-    M = np.column_stack([param.mass_times(q, e_k, theta, g_hat) for e_k in np.eye(n)])
+    M = param.mass_matrix(q, theta)
     return 0.5 * (M + M.T)
 
 
