@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from thesis_ctl.controllers.base import Controller, Reference3
+from thesis_ctl.controllers.dynamics import estimated_mass_matrix
 from thesis_ctl.parameters import Parameterization, make_parameterization
 from thesis_ctl.robot import Robot
 
@@ -90,8 +91,7 @@ def inertia_floor_projection(
     """
     if floor <= 0.0:
         return theta_hat_dot
-    Mh = param.mass_matrix(q, theta_hat)
-    Mh = 0.5 * (Mh + Mh.T)
+    Mh = estimated_mass_matrix(param, q, theta_hat)
     try:  # the common case, M̂ ≻ 2m: one Cholesky factorisation instead of eigh
         np.linalg.cholesky(Mh - (2.0 * floor) * np.eye(len(Mh)))
         return theta_hat_dot
