@@ -401,50 +401,67 @@ def test_runs_five_seconds_on_other_arms(law_id, arm, request):
         assert np.abs(res.e).max() < 0.05
 
 
-def test_inertia_floor_projection_never_raises_the_adaptation_term_of_V():
-    """G8: with λmin(M(q; θ*)) ≥ 2m, the projected θ̂̇ has θ̃ᵀΓθ̂̇ no larger than the law's (so
-    V̇ is no larger); it is the law's own θ̂̇ where M̂ ≻ 2m; and where only one eigenvalue of M̂ is
-    below m, the projected rate no longer lowers it (c₁ᵀθ̂̇ ≥ 0)."""
-    from thesis_ctl.controllers.adaptive import inertia_floor_projection
-    from thesis_ctl.tuning.bounds import arm_bounds
+def _generalised_eigh(M_hat, M):
+    """μ, U with M̂U = MUdiag(μ), UᵀMU = I (an independent route: scipy's generalised eigh)."""
+    from scipy.linalg import eigh
+
+    return eigh(M_hat, M)
+
+
+def test_inertia_band_projection_never_raises_the_adaptation_term_of_V():
+    """G8: with the true M inside 2a·M ⪯ M_true ⪯ (b/2)·M (here M_true = M), the projected θ̂̇
+    has θ̃ᵀΓθ̂̇ no larger than the law's (so V̇ is no larger); it is the law's own θ̂̇ where
+    every generalised eigenvalue of M̂ against M is inside [2a, b/2]; and where one eigenvalue
+    is outside the band, the projected rate no longer moves it further out."""
+    from thesis_ctl.controllers.adaptive import inertia_band_projection
 
     robot = load_robot("ur5")
     par = make_parameterization(robot, "base")
     th_star = par.theta_star(robot)
-    floor = 0.25 * arm_bounds(robot).lam_min
+    a, b = 0.1, 10.0
     rng = np.random.default_rng(11)
     gi = rng.uniform(0.5, 2.0, par.p) * 1e2
-    n_active = 0
-    for k in range(40):
+    active = {"lower": 0, "upper": 0}
+    for k in range(60):
         q = robot.random_state(rng)[0]
-        assert np.linalg.eigvalsh(robot.M(q))[0] >= 2 * floor
-        th = th_star * rng.uniform(-0.5, 1.5, par.p) if k % 4 else th_star.copy()
+        M = robot.M(q)
+        if k % 3 == 0:
+            th = th_star.copy()
+        elif k % 3 == 1:  # M̂ well below M in some directions
+            th = th_star * rng.uniform(-0.5, 1.5, par.p)
+        else:  # M̂ well above M
+            th = th_star * rng.uniform(4.0, 9.0, par.p)
         th_dot = rng.standard_normal(par.p) * gi
-        out = inertia_floor_projection(par, q, th, th_dot, gi, floor)
-        mu = np.linalg.eigvalsh(par.mass_matrix(q, th))
-        if mu[0] >= 2 * floor:
+        out = inertia_band_projection(par, q, th, th_dot, gi, M, a, b)
+        mu = _generalised_eigh(par.mass_matrix(q, th), M)[0]
+        if mu[0] >= 2 * a and mu[-1] <= b / 2:
             assert out is th_dot
             continue
-        n_active += not np.array_equal(out, th_dot)
+        if not np.array_equal(out, th_dot):
+            active["lower" if mu[0] < 2 * a else "upper"] += 1
         tt = th - th_star
         assert tt @ (out / gi) <= tt @ (th_dot / gi) + 1e-9 * abs(tt @ (th_dot / gi))
-    assert n_active >= 5
-    # one eigenvalue below m: shift θ* along −Γ⁻¹c of M*'s lowest eigenvector at q
+    assert min(active.values()) >= 5, active
+    # one eigenvalue outside the band: shift θ* along ∓Γ⁻¹c of a generalised eigenvector of M
     q = robot.random_state(rng)[0]
-    mu, U = np.linalg.eigh(robot.M(q))
-    c = par.mass_form_gradient(q, U[:, 0])
-    th = th_star - gi * c * ((mu[0] - 0.5 * floor) / (c @ (gi * c)))
-    mu_h = np.linalg.eigvalsh(par.mass_matrix(q, th))
-    assert mu_h[0] < floor <= 2 * floor < mu_h[1]
-    c_h = par.mass_form_gradient(q, np.linalg.eigh(par.mass_matrix(q, th))[1][:, 0])
-    out = inertia_floor_projection(par, q, th, -gi * c_h, gi, floor)
-    assert c_h @ out >= -1e-9 * (c_h @ (gi * c_h))
+    M = robot.M(q)
+    for side, j, target in (("lower", 0, 0.5 * a), ("upper", -1, 2.0 * b)):
+        u = _generalised_eigh(M, M)[1][:, j]  # any M-normalised u: here μ = 1 for all
+        c = par.mass_form_gradient(q, u)
+        th = th_star + gi * c * ((target - 1.0) / (c @ (gi * c)))
+        mu_h, U_h = _generalised_eigh(par.mass_matrix(q, th), M)
+        assert (mu_h[0] < a < 2 * a < mu_h[1]) if side == "lower" else (mu_h[-1] > b > mu_h[-2])
+        c_h = par.mass_form_gradient(q, U_h[:, j])
+        sgn = 1.0 if side == "lower" else -1.0  # the law's rate pushes μ_j further out
+        out = inertia_band_projection(par, q, th, -sgn * gi * c_h, gi, M, a, b)
+        assert sgn * (c_h @ out) >= -1e-9 * (c_h @ (gi * c_h)), side
 
 
 def test_projection_keeps_ur10_limited_from_running_away():
     """G8: on ur10_limited from θ̂(0) = 0, M̂(θ̂) of observer_uncertainty went indefinite without
-    the projection and the wrist ran away (1.04 s in the 3 s matrix); with the designed M_floor
-    the run tracks. (observer_tracking from ½θ*, which ran away at 2.78 s, is in the matrix.)"""
+    the projection and the wrist ran away (1.04 s in the 3 s matrix); with the designed band
+    (M_lower, M_upper) the run tracks. (observer_tracking from ½θ*, which ran away at 2.78 s, is
+    in the matrix.)"""
     from thesis_ctl.experiments import RunSpec, run_one
 
     outs = {
@@ -457,7 +474,7 @@ def test_projection_keeps_ur10_limited_from_running_away():
                 duration=1.3,
                 dt=1.7e-4,
                 theta0="zero",
-                gains={} if floor else {"M_floor": 0.0},
+                gains={} if floor else {"M_lower": 0.0, "M_upper": 0.0},
             )
         )
         for floor in (True, False)

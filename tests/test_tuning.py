@@ -103,6 +103,23 @@ def test_observer_free_fall_condition_holds_as_reported(ur5):
         assert np.linalg.norm(np.linalg.solve(ur5.M(q), ur5.g(q))) <= law.gains["sigma11"]
 
 
+def test_band_premise_is_reported_for_the_designed_band_and_fails_past_it(ur5):
+    """G8's premise 2a·M ⪯ M_true ⪯ (b/2)·M for M_true = the model's M: with the designed
+    a = 0.1, b = 10 both sides hold (1 ≥ 0.2, 5 ≥ 1); a = 0.6 or b = 1.5 puts the model's own
+    θ* outside the band, and the condition says so."""
+    by = {c.name: c for c in conditions(make("observer_uncertainty", ur5))}
+    lo, hi = by["projection keeps V̇ (lower side)"], by["projection keeps V̇ (upper side)"]
+    assert lo.holds and (lo.lhs, lo.rhs) == (1.0, 0.2)
+    assert hi.holds and (hi.lhs, hi.rhs) == (5.0, 1.0)
+    bad = {
+        c.name: c for c in conditions(make("observer_uncertainty", ur5, M_lower=0.6, M_upper=1.5))
+    }
+    assert not bad["projection keeps V̇ (lower side)"].holds
+    assert not bad["projection keeps V̇ (upper side)"].holds
+    off = conditions(make("observer_uncertainty", ur5, M_lower=0.0, M_upper=0.0))
+    assert not any(c.name.startswith("projection") for c in off)
+
+
 def test_safe_dt_is_stable_and_four_times_it_diverges():
     robot = load_robot("ur5")
     kp, kd = (make("pd_gravity", robot).gains[k] for k in ("Kp", "Kd"))

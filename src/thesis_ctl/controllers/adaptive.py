@@ -11,7 +11,7 @@ from thesis_ctl.controllers.dynamics import estimated_mass_matrix
 from thesis_ctl.parameters import Parameterization, make_parameterization
 from thesis_ctl.robot import Robot
 
-__all__ = ["AdaptiveController", "generic_pd", "inertia_floor_projection", "mid_range_mass"]
+__all__ = ["AdaptiveController", "generic_pd", "inertia_band_projection", "mid_range_mass"]
 
 
 class AdaptiveController(Controller):
@@ -62,52 +62,73 @@ class AdaptiveController(Controller):
         return self.param.theta_star(plant)
 
 
-def inertia_floor_projection(
+def inertia_band_projection(
     param: Parameterization,
     q: np.ndarray,
     theta_hat: np.ndarray,
     theta_hat_dot: np.ndarray,
     gamma_inv: np.ndarray,
-    floor: float,
+    M_ref: np.ndarray,
+    lower: float,
+    upper: float,
 ) -> np.ndarray:
-    r"""θ̂̇ without the part that would push M̂(q; θ̂) below ``floor`` (not in the thesis).
+    r"""θ̂̇ without the part that would push M̂(q; θ̂) out of a·M ⪯ M̂ ⪯ b·M (not in the thesis).
 
-    For each eigenpair (μ_i, u_i) of M̂(q; θ̂) with μ_i < 2 m (m = ``floor``), let
-    c_i = ∂(u_iᵀM̂u_i)/∂θ (:meth:`Parameterization.mass_form_gradient`). If c_iᵀθ̂̇ < 0 (the
-    adaptation lowers u_iᵀM̂u_i), remove that part in Γ's metric, in order of μ_i:
+    M = ``M_ref`` is the controller model's M(q), a = ``lower``, b = ``upper`` (either ≤ 0:
+    that side is off). Take the generalised eigenpairs of M̂(q; θ̂) against M, M̂u_i = μ_i M u_i
+    with u_iᵀMu_i = 1, and c_i = ∂(u_iᵀM̂u_i)/∂θ (:meth:`Parameterization.mass_form_gradient`).
+    Where the adaptation would move μ_i further out of the inner band [2a, b/2], remove that
+    part in Γ's metric, in order of μ_i:
 
     .. math::
 
         \dot{\hat\theta} \leftarrow \dot{\hat\theta}
             - f_i\,\frac{\Gamma^{-1}c_i\,c_i^T\dot{\hat\theta}}{c_i^T\Gamma^{-1}c_i},
-        \qquad f_i = \min\bigl(1, (2m - \mu_i)/m\bigr),
+        \qquad f_i = \begin{cases}
+            \min\bigl(1, (2a - \mu_i)/a\bigr) & \mu_i < 2a,\ c_i^T\dot{\hat\theta} < 0,\\
+            \min\bigl(1, (\mu_i - b/2)/(b/2)\bigr) & \mu_i > b/2,\ c_i^T\dot{\hat\theta} > 0,
+        \end{cases}
 
-    the smooth projection operator (a band [m, 2m] instead of a switch). Why it keeps the
-    laws' Lyapunov argument: if λ_min(M(q)) ≥ 2m for the true θ*, then, u_iᵀM̂u_i being linear
-    in θ, c_iᵀθ̃ = u_iᵀM̂u_i − u_iᵀMu_i ≤ μ_i − 2m < 0, so each removal changes the adaptation
-    term θ̃ᵀΓθ̂̇ of V̇ by −f_i(c_iᵀθ̃)(c_iᵀθ̂̇)/(c_iᵀΓ⁻¹c_i) ≤ 0: V̇ is never larger than without
-    the projection. Returns ``theta_hat_dot`` itself when ``floor`` ≤ 0 or no eigenvalue is
-    below 2m. Docs: ``docs/thesis-errata.md`` G8.
+    the smooth projection operator (a band [a, 2a] below and [b/2, b] above instead of a
+    switch), scaled by M in every direction. Why it keeps the laws' Lyapunov argument: if the
+    true arm's M(q; θ*) lies in 2a·M ⪯ M(q; θ*) ⪯ (b/2)·M, then, u_iᵀM̂u_i being linear in θ,
+    c_iᵀθ̃ = μ_i − u_iᵀM(q; θ*)u_i is < 0 where the lower side acts and > 0 where the upper
+    side acts; either way each removal changes the adaptation term θ̃ᵀΓθ̂̇ of V̇ by
+    −f_i(c_iᵀθ̃)(c_iᵀθ̂̇)/(c_iᵀΓ⁻¹c_i) ≤ 0: V̇ is never larger than without the projection.
+    Returns ``theta_hat_dot`` itself when both sides are off or every μ_i is inside
+    [2a, b/2]. Docs: ``docs/thesis-errata.md`` G8.
     """
-    if floor <= 0.0:
+    if lower <= 0.0 and upper <= 0.0:
         return theta_hat_dot
     Mh = estimated_mass_matrix(param, q, theta_hat)
-    try:  # the common case, M̂ ≻ 2m: one Cholesky factorisation instead of eigh
-        np.linalg.cholesky(Mh - (2.0 * floor) * np.eye(len(Mh)))
+    try:  # the common case, 2a·M ≺ M̂ ≺ (b/2)·M: Cholesky factorisations instead of eigh
+        if lower > 0.0:
+            np.linalg.cholesky(Mh - (2.0 * lower) * M_ref)
+        if upper > 0.0:
+            np.linalg.cholesky((0.5 * upper) * M_ref - Mh)
         return theta_hat_dot
     except np.linalg.LinAlgError:
         pass
-    mu, U = np.linalg.eigh(Mh)
-    low = np.flatnonzero(mu < 2.0 * floor)
-    if low.size == 0:
+    Li = np.linalg.inv(np.linalg.cholesky(M_ref))
+    A = Li @ Mh @ Li.T
+    mu, W = np.linalg.eigh(0.5 * (A + A.T))
+    lo = mu < 2.0 * lower if lower > 0.0 else np.zeros(len(mu), dtype=bool)
+    hi = mu > 0.5 * upper if upper > 0.0 else np.zeros(len(mu), dtype=bool)
+    idx = np.flatnonzero(lo | hi)
+    if idx.size == 0:
         return theta_hat_dot
-    C = np.atleast_2d(param.mass_form_gradient(q, U[:, low]))
+    C = np.atleast_2d(param.mass_form_gradient(q, Li.T @ W[:, idx]))
     out = theta_hat_dot
-    for c, m_i in zip(C, mu[low], strict=True):
+    for c, i in zip(C, idx, strict=True):
         cd = float(c @ out)
-        if cd < 0.0:
-            gc = gamma_inv * c
-            out = out - (min(1.0, (2.0 * floor - m_i) / floor) * cd / float(c @ gc)) * gc
+        if lo[i] and cd < 0.0:
+            f = min(1.0, (2.0 * lower - mu[i]) / lower)
+        elif hi[i] and cd > 0.0:
+            f = min(1.0, (mu[i] - 0.5 * upper) / (0.5 * upper))
+        else:
+            continue
+        gc = gamma_inv * c
+        out = out - (f * cd / float(c @ gc)) * gc
     return out
 
 

@@ -20,7 +20,7 @@ import pinocchio as pin
 from thesis_ctl.controllers.adaptive import (
     AdaptiveController,
     generic_pd,
-    inertia_floor_projection,
+    inertia_band_projection,
 )
 from thesis_ctl.controllers.base import Controller, Gain, norm, sgn
 
@@ -72,11 +72,12 @@ class AdaptiveSlidingObserver(AdaptiveController):
     Λ1 sgn(x̃1)/‖Λ1 sgn(x̃1)‖ (the print divides by λ1; (a4.8) divides x̃2 by ‖x̃2‖).
     Subclasses choose φ and the bracketed terms.
 
-    Not in the thesis (errata G8): with ``M_floor`` = m > 0, θ̂̇ is projected so that the
-    adaptation never lowers an eigenvalue of M̂(x1; θ̂) that is below 2m
-    (:func:`~thesis_ctl.controllers.adaptive.inertia_floor_projection`). M̂ enters the observer
-    through W and the torque; the projection leaves V̇ no larger wherever λmin(M) ≥ 2m for the
-    true arm. Off (m = 0) with the printed gains; m = ¼ λmin of the model's M elsewhere.
+    Not in the thesis (errata G8): with ``M_lower`` = a > 0 and/or ``M_upper`` = b > 0, θ̂̇
+    is projected so that the adaptation keeps M̂(x1; θ̂) inside a·M ⪯ M̂ ⪯ b·M, M = M(x1) of
+    the controller's model (:func:`~thesis_ctl.controllers.adaptive.inertia_band_projection`).
+    M̂ enters the observer through W and the torque; the projection leaves V̇ no larger
+    wherever the true arm's M lies in 2a·M ⪯ M_true ⪯ (b/2)·M. Off (a = b = 0) with the
+    printed gains; a = 0.1, b = 10 elsewhere.
     """
 
     measures = ("q",)
@@ -97,10 +98,15 @@ class AdaptiveSlidingObserver(AdaptiveController):
         "Gamma2": Gain("diag", "nonnegative", doc="Γ2: linear x̃1 gain of the x̂2 equation"),
         "Gamma_inv": Gain("param", doc="Γ⁻¹: adaptation gain (p×p diagonal)"),
         "boundary_layer": Gain("scalar", "nonnegative", doc="sat width instead of sgn (0 = sgn)"),
-        "M_floor": Gain(
+        "M_lower": Gain(
             "scalar",
             "nonnegative",
-            doc="m of the projection keeping M̂(θ̂) ⪰ m (not in the thesis; 0 = off, errata G8)",
+            doc="a of the projection keeping a·M ⪯ M̂(θ̂) (not in the thesis; 0 = off, errata G8)",
+        ),
+        "M_upper": Gain(
+            "scalar",
+            "nonnegative",
+            doc="b of the projection keeping M̂(θ̂) ⪯ b·M (not in the thesis; 0 = off, errata G8)",
         ),
     }
 
@@ -127,7 +133,7 @@ class AdaptiveSlidingObserver(AdaptiveController):
         self._gi = g["Gamma_inv"]
         self._ge = g["Gamma_e"] if "Gamma_e" in g else None
         self._bl = g["boundary_layer"]
-        self._m_floor = g["M_floor"]
+        self._m_band = (float(g["M_lower"]), float(g["M_upper"]))
         sl = self.state_slices()
         self._th, self._x1, self._x2 = sl["theta_hat"], sl["x1_hat"], sl["x2_hat"]
 
@@ -181,8 +187,10 @@ class AdaptiveSlidingObserver(AdaptiveController):
         S_eq = Sp - l1s
         Ya, _ = self.param.regress(q, x2h - l1s, qr_d, qr_dd + lam * l1s)
         th_dot = -self._gi * (Ya.T @ S_eq)
-        if self._m_floor > 0.0:  # not in the thesis (errata G8)
-            th_dot = inertia_floor_projection(self.param, q, th, th_dot, self._gi, self._m_floor)
+        if self._m_band[0] > 0.0 or self._m_band[1] > 0.0:  # not in the thesis (errata G8)
+            th_dot = inertia_band_projection(
+                self.param, q, th, th_dot, self._gi, self.robot.M(q), *self._m_band
+            )
         # Wᵀ S_eq with W = −M̂Λ + Ĉ(x1, q̇_r) − K2 (M̂ symmetric, Λ and K2 diagonal)
         g_hat = self.param.gravity(q, th)
         WtS = (
@@ -228,8 +236,8 @@ class CanudasAdaptive(AdaptiveSlidingObserver):
     :class:`~thesis_ctl.controllers.proposed_observers.ObserverUncertainty`
     (:func:`~thesis_ctl.tuning.design.sliding_observer_gains`), Γ1 = 0.001, Γ2 = 0 (C4),
     σ0 = 1, σ1 = max‖M⁻¹g‖ (errata F1) and σ2 = 0.02 (the σ12 of 4.2.1: σ2 = 8 makes the
-    relay ρ ≈ 8‖τ‖, which diverged on ur5 at 0.69 s; errata G5), and M_floor = ¼ λmin(M)
-    (the projection of θ̂ of errata G8, not in the thesis).
+    relay ρ ≈ 8‖τ‖, which diverged on ur5 at 0.69 s; errata G5), and M_lower = 0.1,
+    M_upper = 10 (the projection of θ̂ of errata G8, not in the thesis).
     """
 
     id = "canudas_adaptive"

@@ -66,7 +66,8 @@ PRINTED_GAINS: dict[tuple[str, str], dict[str, Any]] = {
         "Gamma2": 0.0,  # [10]'s observer (4.5b) has no Γ2 x̃1 term; Table V's Γ2 = 10 is for 4.14b
         "Gamma_inv": 17.0,
         "boundary_layer": 0.0,
-        "M_floor": 0.0,  # not in the thesis: no projection of θ̂ (errata G8)
+        "M_lower": 0.0,  # not in the thesis: no projection of θ̂ (errata G8)
+        "M_upper": 0.0,
         "sigma0": 1.0,
         "sigma1": 8.0,
         "sigma2": 8.0,
@@ -208,7 +209,8 @@ PRINTED_GAINS: dict[tuple[str, str], dict[str, Any]] = {
         "sigma11": 8.0,
         "sigma12": 8.0,
         "boundary_layer": 0.0,
-        "M_floor": 0.0,  # not in the thesis: no projection of θ̂ (errata G8)
+        "M_lower": 0.0,  # not in the thesis: no projection of θ̂ (errata G8)
+        "M_upper": 0.0,
     },
     # Section 5.6, Table VI: as Table V but "Γe = Γ2 = diag[10, 10]; K2 = diag[280, 280];
     # Γ⁻¹ = 17 I8" (eight parameters: the thesis regressor without J, see SubsetParameterization).
@@ -225,7 +227,8 @@ PRINTED_GAINS: dict[tuple[str, str], dict[str, Any]] = {
         "sigma11": 8.0,
         "sigma12": 8.0,
         "boundary_layer": 0.0,
-        "M_floor": 0.0,  # not in the thesis: no projection of θ̂ (errata G8)
+        "M_lower": 0.0,  # not in the thesis: no projection of θ̂ (errata G8)
+        "M_upper": 0.0,
     },
     # Section 5.7, Table VII: "Λ1 = diag[0.07, 0.07]; Γ1 = Γ2 = diag[500, 500]; Q = diag[35, 25];
     # Γe1 = Γe2 = diag[5, 5]; K1 = diag[280, 280]; K2 = diag[5, 5]; σ = 23; L1 = diag[0.05, 0.05];

@@ -178,9 +178,10 @@ class ObserverUncertainty(AdaptiveSlidingObserver):
     K2 = c·diag M, Λ = 5, Γ⁻¹ = 1: the arm sagged while θ̂ adapted; errata G5). A4's
     σ12 ≥ 1/λmin(M) still fails (``thesis-ctl gains`` shows it): along the runs the sliding
     patch is kept (|x̃2| ≤ 6·10⁻³ against Λ1 = 1 on ur5), which is what a4.8 needs.
-    Also elsewhere, not in the thesis: M_floor = ¼ λmin(M) projects θ̂̇ so that M̂(x1; θ̂) stays
-    above it (errata G8; from θ̂(0) = 0 on ur10_limited M̂ went indefinite and the wrist ran
-    away at 1.04 s without it). ``M_floor=0`` is the printed adaptation law.
+    Also elsewhere, not in the thesis: M_lower = 0.1, M_upper = 10 project θ̂̇ so that
+    M̂(x1; θ̂) stays inside 0.1·M ⪯ M̂ ⪯ 10·M of the model's M(x1) (errata G8; from θ̂(0) = 0
+    on ur10_limited M̂ went indefinite and the wrist ran away at 1.04 s without it).
+    ``M_lower=0 M_upper=0`` is the printed adaptation law.
 
     Parameters
     ----------
@@ -190,7 +191,7 @@ class ObserverUncertainty(AdaptiveSlidingObserver):
         As :class:`~thesis_ctl.controllers.adaptive.AdaptiveController` (default ``"auto"``).
     **gains
         K2, Lam, Lam1, Lam2, Gamma1, Gamma2, Gamma_inv, sigma01, sigma11, sigma12,
-        boundary_layer, M_floor.
+        boundary_layer, M_lower, M_upper.
     """
 
     id = "observer_uncertainty"

@@ -35,9 +35,9 @@ class DesignTargets:
     #: as a fraction of the patch Λ1 (ρ̄/β ≤ ``relay_fraction``·Λ1, errata G6)
     relay_fraction: float = 0.02
     adaptation_time: float = 0.005
-    #: the sliding-observer adaptive laws keep M̂(q; θ̂) ⪰ m with m = this fraction of the
-    #: model's sampled λ_min(M) (a projection, not in the thesis; errata G8)
-    mass_floor_fraction: float = 0.25
+    #: (a, b): the sliding-observer adaptive laws keep a·M ⪯ M̂(q; θ̂) ⪯ b·M, M the model's
+    #: M(q) (a projection, not in the thesis; errata G8)
+    mass_band: tuple[float, float] = (0.1, 10.0)
     #: (rad) static error the PD part of a law without ĝ may leave (the bounded forms)
     position_tolerance: float = 0.01
 

@@ -12,8 +12,9 @@ Encoded: the positivity of Whitcomb's and the acceleration law's Lyapunov functi
 premise of A1); A3's bounds and region of the bounded form (and, for its printed form, the
 premise W θ* = model term, which 5.15's W cannot meet on an arm with gravity); A4's
 uncertainty bound ρ ≥ ‖r̈ − ẋ₂‖ (through the φ coefficients), the printed 4.37a and its
-corrected form; A5's corrected a5.13; and, where the projection of θ̂ is on (``M_floor`` > 0,
-errata G8, not in the thesis), its premise λmin(M) ≥ 2·M_floor. Other laws report none
+corrected form; A5's corrected a5.13; and, where the projection of θ̂ is on (``M_lower`` or
+``M_upper`` > 0, errata G8, not in the thesis), its premise 2a·M ⪯ M_true ⪯ (b/2)·M. Other
+laws report none
 (``conditions`` returns an empty list and says so in the CLI): their appendix conditions
 involve quantities (α₁, r_m, ...) the thesis does not define from the model alone.
 """
@@ -213,25 +214,42 @@ def _observer_a4(law: Controller, b: ArmBounds) -> list[Condition]:
             0.25,
         )
     )
-    return out + _floor_premise(law, b)
+    return out + _band_premise(law, b)
 
 
-def _floor_premise(law: Controller, b: ArmBounds) -> list[Condition]:
-    """The premise of the M̂ ⪰ M_floor projection (not in the thesis, errata G8), if it is on."""
-    floor = float(law.gains.get("M_floor", 0.0))
-    if floor <= 0.0:
-        return []
-    return [
-        _cond(
-            "projection keeps V̇",
-            "errata G8 (not in the thesis)",
-            "λmin(M) ≥ 2·M_floor (θ* inside the projection's band)",
-            b.lam_min,
-            2.0 * floor,
-            strict=False,
-            note="for the model's M; the plant's must meet it too",
+def _band_premise(law: Controller, b: ArmBounds) -> list[Condition]:
+    """The premise of the a·M ⪯ M̂ ⪯ b·M projection (not in the thesis, errata G8), if it is on.
+
+    Evaluated for the model's own θ* (M_true = M: every generalised eigenvalue is 1); the
+    note gives the range of plants, relative to the model, for which it still holds."""
+    lo = float(law.gains.get("M_lower", 0.0))
+    hi = float(law.gains.get("M_upper", 0.0))
+    out = []
+    if lo > 0.0:
+        out.append(
+            _cond(
+                "projection keeps V̇ (lower side)",
+                "errata G8 (not in the thesis)",
+                "λmin(M⁻¹M_true) ≥ 2·M_lower (θ* inside the projection's band)",
+                1.0,
+                2.0 * lo,
+                strict=False,
+                note=f"for M_true = the model's M; a plant needs M_true ⪰ {2.0 * lo:.3g}·M",
+            )
         )
-    ]
+    if hi > 0.0:
+        out.append(
+            _cond(
+                "projection keeps V̇ (upper side)",
+                "errata G8 (not in the thesis)",
+                "M_upper/2 ≥ λmax(M⁻¹M_true) (θ* inside the projection's band)",
+                0.5 * hi,
+                1.0,
+                strict=False,
+                note=f"for M_true = the model's M; a plant needs M_true ⪯ {0.5 * hi:.3g}·M",
+            )
+        )
+    return out
 
 
 def _observer_a5(law: Controller, b: ArmBounds) -> list[Condition]:

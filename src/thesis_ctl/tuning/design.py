@@ -195,13 +195,15 @@ def sliding_observer_gains(robot: Robot, targets: DesignTargets = DEFAULT_TARGET
       (β = 1000 1/s, the previous w = 10⁻³, is below κ = 1.3·10³ on xarm7 and z1: divergence)
       and keep the relay's move of x̃2 within 1/β a small part of the patch. β is then the
       loop's fastest mode and sets :func:`~thesis_ctl.tuning.safe_dt`.
-    * M_floor = ``mass_floor_fraction`` · λ_min (¼ of the model's sampled λ_min(M), which
-      already carries the bounds' margin): the adaptation is projected so that M̂(q; θ̂) keeps
-      its eigenvalues above M_floor (:func:`~thesis_ctl.controllers.adaptive.
-      inertia_floor_projection`, not in the thesis). Its premise, λ_min(M) ≥ 2 M_floor for the
-      true arm, then holds for a plant down to half the model's smallest inertia. Without it
-      θ̂ from 0 drifted to an indefinite M̂ (λ_min −0.36) on ur10_limited, where −Wᵀ and the
-      torque feed the observer error back through M̂, and the wrist ran away (errata G8).
+    * M_lower = ``mass_band[0]`` = 0.1, M_upper = ``mass_band[1]`` = 10: the adaptation is
+      projected so that M̂(q; θ̂) stays inside 0.1·M ⪯ M̂ ⪯ 10·M, M = M(q) of the model
+      (:func:`~thesis_ctl.controllers.adaptive.inertia_band_projection`, not in the thesis).
+      Its premise, 0.2·M ⪯ M_true ⪯ 5·M, holds for a plant between a fifth and five times the
+      model in every direction of motion. Without it θ̂ from 0 drifted to an indefinite M̂
+      (λ_min −0.36) on ur10_limited, where −Wᵀ and the torque feed the observer error back
+      through M̂, and the wrist ran away; a floor m·I (m = ¼ λ_min(M)) instead kept M̂ ⪰ m but
+      let it grow to where the loop outran the boundary layer on the UR10 file of
+      ros-industrial (errata G8).
     """
     _, kd = pd_gains(robot, targets)
     lam = targets.bandwidth / (2.0 * targets.damping)
@@ -213,7 +215,8 @@ def sliding_observer_gains(robot: Robot, targets: DesignTargets = DEFAULT_TARGET
         "Lam2": 1.0,
         "Gamma_inv": adaptation_gain(robot, kd, targets),
         "boundary_layer": lam1 / layer_rate(robot, kd, lam, lam1, targets),
-        "M_floor": targets.mass_floor_fraction * arm_bounds(robot).lam_min,
+        "M_lower": targets.mass_band[0],
+        "M_upper": targets.mass_band[1],
     }
 
 
