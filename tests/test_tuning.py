@@ -330,16 +330,18 @@ def _g5_layer(gains: dict, robot) -> dict:
 def test_the_double_pendulum_runs_with_the_new_layer_and_diverged_with_g5s():
     """observer_tracking on the double pendulum's own model from θ̂ = θ*, 0.3 s at 10⁻⁴ s:
     the generic design runs and tracks; G5's layer w = Λ1/(5κ) diverged within 0.1 s
-    (errata G6) — the same run, only the layer differs."""
+    (errata G6) — the same run, only the layer differs. Both without G8's band (G6 predates
+    it): with the band on, G5's layer runs these 0.3 s too (2.84 %, errata G8)."""
     from thesis_ctl.tuning.references import reference_for
 
     robot = load_robot("double_pendulum")
     ref = reference_for(robot)
-    law = make("observer_tracking", robot.copy())
+    off = {"M_lower": 0.0, "M_upper": 0.0}
+    law = make("observer_tracking", robot.copy(), **off)
     res = simulate(robot, law, ref, duration=0.3, dt=1e-4, theta0="true", raise_on_divergence=False)
     assert not res.diverged
     assert float(np.max(res.e_pct)) < 10.0
-    old = make("observer_tracking", robot.copy(), **_g5_layer(law.gains, robot))
+    old = make("observer_tracking", robot.copy(), **{**_g5_layer(law.gains, robot), **off})
     res = simulate(robot, old, ref, duration=0.3, dt=1e-4, theta0="true", raise_on_divergence=False)
     assert res.diverged
 
@@ -375,15 +377,17 @@ def test_design_caches_do_not_mix_arms_that_share_a_model():
 def test_a_law_that_diverges_at_every_probed_step_is_reported():
     """G5's design of observer_tracking on the double pendulum diverged on its own model at
     every step the probe tried; resolve_dt (run, compare, sweep) then warns that the gains,
-    not the step, fail, and the gains command prints the same line."""
+    not the step, fail, and the gains command prints the same line. (G5's design had no G8
+    band; with the band on, its probe passes at 3.4·10⁻⁴ s with 2.83 %.)"""
     from thesis_ctl.tuning.step import probe_trace, resolve_dt
 
     robot = load_robot("double_pendulum")
-    law = make(
-        "observer_tracking",
-        robot.copy(),
+    g5 = {
         **_g5_layer(make("observer_tracking", robot).gains, robot),
-    )
+        "M_lower": 0.0,
+        "M_upper": 0.0,
+    }
+    law = make("observer_tracking", robot.copy(), **g5)
     trace = probe_trace(law)
     assert trace and all(np.isinf(e) for _, e in trace)
     said: list[str] = []
