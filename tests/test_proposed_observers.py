@@ -465,7 +465,7 @@ def test_projection_keeps_ur10_limited_from_running_away():
     from thesis_ctl.experiments import RunSpec, run_one
 
     outs = {
-        floor: run_one(
+        band: run_one(
             RunSpec(
                 key="g8",
                 robot="ur10_limited",
@@ -474,10 +474,10 @@ def test_projection_keeps_ur10_limited_from_running_away():
                 duration=1.3,
                 dt=1.7e-4,
                 theta0="zero",
-                gains={} if floor else {"M_lower": 0.0, "M_upper": 0.0},
+                gains={} if band else {"M_lower": 0.0, "M_upper": 0.0},
             )
         )
-        for floor in (True, False)
+        for band in (True, False)
     }
     assert outs[False].status == "diverged"
     assert outs[True].status == "ok", outs[True].divergence

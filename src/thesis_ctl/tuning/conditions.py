@@ -14,9 +14,9 @@ premise W θ* = model term, which 5.15's W cannot meet on an arm with gravity); 
 uncertainty bound ρ ≥ ‖r̈ − ẋ₂‖ (through the φ coefficients), the printed 4.37a and its
 corrected form; A5's corrected a5.13; and, where the projection of θ̂ is on (``M_lower`` or
 ``M_upper`` > 0, errata G8, not in the thesis), its premise 2a·M ⪯ M_true ⪯ (b/2)·M. Other
-laws report none
-(``conditions`` returns an empty list and says so in the CLI): their appendix conditions
-involve quantities (α₁, r_m, ...) the thesis does not define from the model alone.
+laws report none (``conditions`` returns an empty list and says so in the CLI): their
+appendix conditions involve quantities (α₁, r_m, ...) the thesis does not define from the
+model alone.
 """
 
 from __future__ import annotations
@@ -214,10 +214,10 @@ def _observer_a4(law: Controller, b: ArmBounds) -> list[Condition]:
             0.25,
         )
     )
-    return out + _band_premise(law, b)
+    return out + _band_premise(law)
 
 
-def _band_premise(law: Controller, b: ArmBounds) -> list[Condition]:
+def _band_premise(law: Controller) -> list[Condition]:
     """The premise of the a·M ⪯ M̂ ⪯ b·M projection (not in the thesis, errata G8), if it is on.
 
     Evaluated for the model's own θ* (M_true = M: every generalised eigenvalue is 1); the
