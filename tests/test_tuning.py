@@ -255,6 +255,74 @@ def test_the_probe_halves_a_sgn_laws_step_until_the_model_tracks():
     assert safe_dt(law) <= dt and safe_dt(law) > 0.9 * dt
 
 
+@pytest.mark.parametrize(
+    ("errors", "dt_min", "accepted", "runs"),
+    [
+        ([np.inf, 1.0, 0.5], 0.0, 2.5e-4, 3),  # passes after a divergence: one more halving
+        ([np.inf, np.inf, 1.0, 0.5], 0.0, 1.25e-4, 4),
+        ([3.0, 1.0], 0.0, 5e-4, 2),  # passes after a finite miss: no margin needed
+        ([1.0], 0.0, 1e-3, 1),
+        ([np.inf, 1.0], 4e-4, 5e-4, 2),  # the floor stops the extra halving: the passing step
+        ([np.inf, 1.0, 2.5], 0.0, 5e-4, 3),  # the extra halving misses: the passing step
+    ],
+)
+def test_the_probe_keeps_a_halving_of_margin_next_to_a_divergence(
+    monkeypatch, errors, dt_min, accepted, runs
+):
+    """The acceptance rule of probe_step on scripted run outcomes (inf = diverged): a step
+    that passes right after one that diverged is halved once more and that step confirmed."""
+    import importlib
+    import math
+    from types import SimpleNamespace
+
+    from thesis_ctl.tuning import step as step_mod
+
+    outcomes = iter(errors)
+
+    def fake_simulate(*args, dt, **kwargs):
+        e = next(outcomes)
+        return SimpleNamespace(diverged=math.isinf(e), err=e, dt=dt)
+
+    # the modules probe_step imports from (the package re-exports a function named simulate)
+    sim_mod = importlib.import_module("thesis_ctl.simulate")
+    monkeypatch.setattr(sim_mod, "simulate", fake_simulate)
+    monkeypatch.setattr(
+        importlib.import_module("thesis_ctl.metrics"),
+        "thesis_metrics",
+        lambda res: {"tracking_error_pct": [res.err]},
+    )
+    law = make("observer_signsign", load_robot("double_pendulum"))
+    dt, trace = step_mod.probe_step(law, 1e-3, dt_min)
+    assert dt == pytest.approx(accepted)
+    assert [d for d, _ in trace] == pytest.approx([1e-3 / 2**k for k in range(runs)])
+    assert [e for _, e in trace] == errors[:runs]
+
+
+def test_the_probe_halves_once_more_where_the_larger_step_diverged():
+    """observer_signsign on bravo7_gripper diverges on its model at 1 ms, and tracks at 0.5 ms;
+    the probe takes 0.25 ms and confirms it by a run of its own. The 1 ms divergence is
+    checked again here by a run outside the probe."""
+    import math
+
+    from thesis_ctl.experiments import reference_for
+    from thesis_ctl.tuning import step as step_mod
+
+    robot = load_robot("bravo7_gripper")
+    law = make("observer_signsign", robot.copy())
+    dt, trace = step_mod.probe_step(law, 1e-3)
+    assert math.isinf(trace[0][1]) and trace[1][1] <= step_mod.PROBE_TOLERANCE
+    assert dt == trace[2][0] == 2.5e-4 and trace[2][1] <= step_mod.PROBE_TOLERANCE
+    res = simulate(
+        robot.copy(),
+        law,
+        reference_for(robot),
+        duration=step_mod.PROBE_DURATION,
+        dt=1e-3,
+        raise_on_divergence=False,
+    )
+    assert res.diverged
+
+
 def test_velocity_loop_rate_is_the_generalised_eigenvalue_of_k2_and_m(ur5):
     """κ = max_q λmax(M⁻¹K2) + Λ (design.velocity_loop_rate) against SciPy's symmetric-definite
     pencil K2 x = λ M x (Cholesky of M, an independent routine) at the same samples."""

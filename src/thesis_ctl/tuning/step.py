@@ -15,13 +15,15 @@ observer and controller modes; the switching itself chatters with amplitude ∝ 
 eigenvalue describes, so for every law with sgn terms (``smooth = False``) the step is then
 confirmed by a probe (:func:`probe_step`): a PROBE_DURATION = 0.5 s run on the law's own model
 (plant = model, its friction included; an adaptive law from θ̂(0) = θ*), on the default
-reference, halving the
-step (not below 25 µs) until the run neither diverges nor tracks worse than PROBE_TOLERANCE =
-2 % (worst joint). The chattering's error shrinks with dt; an error that does not (a halving
-that leaves more than 80 % of it, e.g. an adaptation transient) is not the step's, and the
-larger step stands; if every step diverges the step is not the cause either, and the
-linear-mode step stands. With a boundary layer w the saturation's slope λ₁/w is a real, stiff
-mode and enters (the "λ1·dt/w ≲ 2" rule of the observer laws).
+reference, halving the step (not below 25 µs) until the run neither diverges nor tracks worse
+than PROBE_TOLERANCE = 2 % (worst joint). The chattering's error shrinks with dt; an error that
+does not (a halving that leaves more than 80 % of it, e.g. an adaptation transient) is not the
+step's, and the larger step stands; if every step diverges the step is not the cause either,
+and the linear-mode step stands. A step that passes right after one that diverged is not taken:
+the probe halves once more (errata G2, the margin: the FR3's observer_signsign passed its 0.5 s
+probe at 0.25 ms after 0.5 ms diverged, and its 3 s run diverged at 2.09 s at that step). With
+a boundary layer w the saturation's slope λ₁/w is a real, stiff mode and enters (the "λ1·dt/w ≲
+2" rule of the observer laws).
 
 Why an error tolerance, not divergence alone (errata G2): at 1 ms the sliding-observer
 laws' chattering grows slowly on light arms and diverged after the old 0.3 s divergence-only
@@ -143,10 +145,12 @@ def probe_step(controller: Controller, dt: float, dt_min: float = 0.0) -> tuple[
     Runs the law on its own model (plant = model; an adaptive law from θ̂(0) = θ*, so that the
     error is the step's, not the adaptation's; the default reference) for
     PROBE_DURATION s at ``dt``, ``dt``/2, … (not below PROBE_FLOOR or ``dt_min``) and returns
-    the first step whose run neither diverges nor tracks worse than PROBE_TOLERANCE %; a
-    halving that leaves more than PROBE_NO_GAIN of the error returns the larger step (the error
-    is not the step's), and if every run diverges ``dt`` itself. Also returns the trace
-    [(dt, worst error % or inf), ...].
+    the first step whose run neither diverges nor tracks worse than PROBE_TOLERANCE %, unless
+    the run at twice that step diverged: a passing step next to a divergence keeps no margin, so
+    the probe halves once more and confirms that step too (the step of a run that passes, or the
+    passing one if the floor stops it). A halving that leaves more than PROBE_NO_GAIN of the
+    error returns the larger step (the error is not the step's), and if every run diverges
+    ``dt`` itself. Also returns the trace [(dt, worst error % or inf), ...].
     """
     from thesis_ctl.metrics import thesis_metrics
     from thesis_ctl.simulate import simulate
@@ -168,7 +172,8 @@ def probe_step(controller: Controller, dt: float, dt_min: float = 0.0) -> tuple[
         )
         err = math.inf if res.diverged else max(thesis_metrics(res)["tracking_error_pct"])
         trace.append((dt, err))
-        if err <= PROBE_TOLERANCE:
+        edge = len(trace) > 1 and math.isinf(trace[-2][1])  # twice this step diverged
+        if err <= PROBE_TOLERANCE and not edge:
             return dt, trace
         if len(trace) > 1 and math.isfinite(trace[-2][1]) and err > PROBE_NO_GAIN * trace[-2][1]:
             return trace[-2][0], trace  # halving did not help: the error is not the step's
