@@ -263,14 +263,17 @@ def test_the_probe_halves_a_sgn_laws_step_until_the_model_tracks():
         ([3.0, 1.0], 0.0, 5e-4, 2),  # passes after a finite miss: no margin needed
         ([1.0], 0.0, 1e-3, 1),
         ([np.inf, 1.0], 4e-4, 5e-4, 2),  # the floor stops the extra halving: the passing step
-        ([np.inf, 1.0, 2.5], 0.0, 5e-4, 3),  # the extra halving misses: the passing step
+        ([np.inf, 1.0, 2.5], 0.0, 2.5e-4, 3),  # ... it misses, not by the step: still that one
+        ([np.inf, 3.7, 3.2], 0.0, 2.5e-4, 3),  # no gain, and the larger step is at the edge
+        ([3.7, 3.2], 0.0, 1e-3, 2),  # no gain: the larger step stands
     ],
 )
 def test_the_probe_keeps_a_halving_of_margin_next_to_a_divergence(
     monkeypatch, errors, dt_min, accepted, runs
 ):
     """The acceptance rule of probe_step on scripted run outcomes (inf = diverged): a step
-    that passes right after one that diverged is halved once more and that step confirmed."""
+    whose double diverged is not returned once a smaller one has been probed, and a passing one
+    is halved once more and that step run."""
     import importlib
     import math
     from types import SimpleNamespace

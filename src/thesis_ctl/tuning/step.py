@@ -19,9 +19,9 @@ reference, halving the step (not below 25 µs) until the run neither diverges no
 than PROBE_TOLERANCE = 2 % (worst joint). The chattering's error shrinks with dt; an error that
 does not (a halving that leaves more than 80 % of it, e.g. an adaptation transient) is not the
 step's, and the larger step stands; if every step diverges the step is not the cause either,
-and the linear-mode step stands. A step that passes right after one that diverged is not taken:
-the probe halves once more (errata G2, the margin: the FR3's observer_signsign passed its 0.5 s
-probe at 0.25 ms after 0.5 ms diverged, and its 3 s run diverged at 2.09 s at that step). With
+and the linear-mode step stands. The margin (errata G2): a step whose double diverged is not
+taken; the probe halves once more (the FR3's observer_signsign passed its 0.5 s probe at 0.25
+ms after 0.5 ms diverged, and its 3 s run diverged at 2.09 s at that step). With
 a boundary layer w the saturation's slope λ₁/w is a real, stiff mode and enters (the "λ1·dt/w ≲
 2" rule of the observer laws).
 
@@ -145,12 +145,13 @@ def probe_step(controller: Controller, dt: float, dt_min: float = 0.0) -> tuple[
     Runs the law on its own model (plant = model; an adaptive law from θ̂(0) = θ*, so that the
     error is the step's, not the adaptation's; the default reference) for
     PROBE_DURATION s at ``dt``, ``dt``/2, … (not below PROBE_FLOOR or ``dt_min``) and returns
-    the first step whose run neither diverges nor tracks worse than PROBE_TOLERANCE %, unless
-    the run at twice that step diverged: a passing step next to a divergence keeps no margin, so
-    the probe halves once more and confirms that step too (the step of a run that passes, or the
-    passing one if the floor stops it). A halving that leaves more than PROBE_NO_GAIN of the
-    error returns the larger step (the error is not the step's), and if every run diverges
-    ``dt`` itself. Also returns the trace [(dt, worst error % or inf), ...].
+    the first step whose run neither diverges nor tracks worse than PROBE_TOLERANCE %; a
+    halving that leaves more than PROBE_NO_GAIN of the error returns the larger step (the error
+    is not the step's), and if every run diverges ``dt`` itself. The margin: a step whose double
+    diverged is not returned while a smaller one has been probed, and a passing one is halved
+    once more and that step run too (it is taken if it passes, or stops the search by the no-gain
+    rule; the passing step stands only if the floor stops the halving). Also returns the trace
+    [(dt, worst error % or inf), ...].
     """
     from thesis_ctl.metrics import thesis_metrics
     from thesis_ctl.simulate import simulate
@@ -176,7 +177,10 @@ def probe_step(controller: Controller, dt: float, dt_min: float = 0.0) -> tuple[
         if err <= PROBE_TOLERANCE and not edge:
             return dt, trace
         if len(trace) > 1 and math.isfinite(trace[-2][1]) and err > PROBE_NO_GAIN * trace[-2][1]:
-            return trace[-2][0], trace  # halving did not help: the error is not the step's
+            # halving did not help: the error is not the step's, and the larger step stands,
+            # unless twice that step diverged: then this one, for the margin
+            larger_at_edge = len(trace) > 2 and math.isinf(trace[-3][1])
+            return (dt if larger_at_edge else trace[-2][0]), trace
         if dt / 2.0 < max(dt_min, PROBE_FLOOR):
             break
         dt = dt / 2.0
