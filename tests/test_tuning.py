@@ -209,14 +209,43 @@ def test_adaptation_gain_per_parameter_and_retargeted(ur5):
 
 
 def test_pd_gains_add_omega_b_for_joint_damping():
-    from thesis_ctl.tuning.design import DEFAULT_TARGETS, design_inertia, pd_gains
+    from thesis_ctl.tuning.design import DEFAULT_TARGETS, coupled_inertia, design_inertia, pd_gains
 
     arm = load_robot("xarm7")
     kp, kd = pd_gains(arm)
     w, z = DEFAULT_TARGETS.bandwidth, DEFAULT_TARGETS.damping
     d = design_inertia(arm)
-    np.testing.assert_allclose(kp, w * w * d + w * arm.damping)
+    np.testing.assert_allclose(kp, w * w * coupled_inertia(arm) + w * arm.damping)
     np.testing.assert_allclose(kd, 2 * z * w * d)
+
+
+@pytest.mark.parametrize("arm", ["panda", "xarm7", "ur5", "double_pendulum"])
+def test_pd_stiffness_holds_the_coupled_inertial_torque(arm):
+    """Errata G9: K_p ≥ ω² D_c with D_c,i = D_i + Σ_{j≠i} |M_ij(q_home)|, so that the static error
+    K_p⁻¹ M(q_home) a of an unmodelled inertial torque is at most ‖a‖_∞/ω² on every joint;
+    checked with M from pin.crba (an independent route to M) at random accelerations and at
+    the worst one, a_j = sgn M_ij, which meets it exactly where D_i = M_ii (K_p = ω² D_c + ω B,
+    B the URDF damping)."""
+    import pinocchio as pin
+
+    from thesis_ctl.tuning.design import DEFAULT_TARGETS, design_inertia, pd_gains
+
+    robot = load_robot(arm)
+    kp, _ = pd_gains(robot)
+    w = DEFAULT_TARGETS.bandwidth
+    data = robot.model.createData()
+    m = pin.crba(robot.model, data, np.asarray(robot.q_home, dtype=float))
+    m = np.triu(m) + np.triu(m, 1).T  # crba fills the upper triangle; armature included
+    rng = np.random.default_rng(7)
+    for a in rng.uniform(-1.0, 1.0, (50, robot.n)):
+        assert np.all(np.abs(m @ a) / kp <= np.abs(a).max() / w**2 * (1 + 1e-12))
+    d = design_inertia(robot)
+    exact = np.isclose(d, np.diag(m), rtol=1e-12, atol=0.0)  # no floor or median (G7) there
+    assert exact.any()
+    # there the worst a_j = sgn M_ij meets the bound: Σ_j |M_ij| = (K_p,i − ω B_i) / ω²
+    np.testing.assert_allclose(
+        np.abs(m[exact]).sum(axis=1), (kp - w * robot.damping)[exact] / w**2, rtol=1e-9
+    )
 
 
 def test_the_probe_halves_a_sgn_laws_step_until_the_model_tracks():

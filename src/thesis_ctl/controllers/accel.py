@@ -74,7 +74,7 @@ class AccelFeedback(AdaptiveController):
     setting ε₀ = 0.3, K3 = diag[0.2, 1.9, 0.2]); on the 2-DOF vertical arm (Table IX):
     ε₀ = 0.045, K1 = diag[10, 5], K2 = diag[5, 1]. Not printed: kg (Whitcomb's defaults,
     1000 and 10⁴ — no kg makes the printed adaptation work, errata C7) and Table IX's K3
-    (0.001). Generic arms (``tuning.design.law_gains``): K1 = ω²D, K2 = 2ζωD, K3 = 0.01D,
+    (0.001). Generic arms (``tuning.design.law_gains``): K1 = ω²D_c, K2 = 2ζωD, K3 = 0.01D,
     ε₀ = 0.1, k_g from τ_a.
 
     Parameters
@@ -122,7 +122,7 @@ class AccelFeedback(AdaptiveController):
     def generic_gains(cls, robot):
         from thesis_ctl.tuning.design import law_gains
 
-        return law_gains(cls.id, robot)  # K1 = ω²D, K2 = 2ζωD, K3 = 0.01D, k_g from τ_a
+        return law_gains(cls.id, robot)  # K1 = ω²D_c, K2 = 2ζωD, K3 = 0.01D, k_g from τ_a
 
     def setup(self):
         self._k1 = self.gains["K1"]

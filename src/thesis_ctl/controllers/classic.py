@@ -31,7 +31,7 @@ class PDGravity(Controller):
     def generic_gains(cls, robot):
         from thesis_ctl.tuning.design import law_gains
 
-        return law_gains(cls.id, robot)  # K_p = ω²D, K_d = 2ζωD
+        return law_gains(cls.id, robot)  # K_p = ω²D_c, K_d = 2ζωD (errata G9)
 
     def setup(self):
         self._kp = self.gains["Kp"]

@@ -221,7 +221,7 @@ class Compensator2(_Compensator):
     defaults on the 2-DOF payload arm (Table III): λ₀ = λ₀₁ = 0.5, K1 = 75 I, K2 = 40 I,
     k_g = 15, σ = 9000 I; on the vertical arm (Table IX): K1 = diag[10, 5], K2 = diag[5, 1],
     σ = 9000, λ₀ = λ₀₁ = 0.5 (Table III's, errata C6; k_g = 10⁴ not printed). Generic arms
-    (:func:`thesis_ctl.tuning.design.law_gains`): K1 = ω²D + ωB, K2 = σ = 2ζωD,
+    (:func:`thesis_ctl.tuning.design.law_gains`): K1 = ω²D_c + ωB, K2 = σ = 2ζωD,
     λ₀ = λ₀₁ = 0.5, k_g,j = 1/(λ₀²·τ_a·max (YᵀK2⁻¹Y)_jj): the adaptation 3.24 acts through
     λ₀S₂ = λ₀²ė + λ₀λe, so its fast rate is λ₀²k_g·YᵀK2⁻¹Y (errata G4).
     """
@@ -243,7 +243,7 @@ class Compensator2(_Compensator):
     def generic_gains(cls, robot):
         from thesis_ctl.tuning.design import law_gains
 
-        return law_gains(cls.id, robot)  # K1 = ω²D + ωB, K2 = σ = 2ζωD, k_g = design/λ₀²
+        return law_gains(cls.id, robot)  # K1 = ω²D_c + ωB, K2 = σ = 2ζωD, k_g = design/λ₀²
 
     def _setup_parameterization(self, gains):
         # the generic k_g is the design over λ₀²: retarget it to another parameterization as
@@ -339,7 +339,7 @@ class Compensator3(_Compensator):
     2-DOF payload arm (Table III): λ₀ = 0.5, K1 = 75 I, K2 = 40 I, k_g = 15, σ = 9000 I; on
     the vertical arm (Table IX): K1 = diag[10, 5], K2 = diag[5, 1], σ = 9000, λ₀ = 0.5
     (Table III's, errata C6; k_g = 10⁴ not printed). Generic arms
-    (:func:`thesis_ctl.tuning.design.law_gains`): K1 = ω²D, K2 = σ = 2ζωD, λ₀ = 0.5,
+    (:func:`thesis_ctl.tuning.design.law_gains`): K1 = ω²D_c, K2 = σ = 2ζωD, λ₀ = 0.5,
     k_g = 1/(τ_a·max λ(YᵀK2⁻¹Y)).
     """
 
@@ -359,7 +359,7 @@ class Compensator3(_Compensator):
     def generic_gains(cls, robot):
         from thesis_ctl.tuning.design import law_gains
 
-        return law_gains(cls.id, robot)  # K1 = ω²D, K2 = σ = 2ζωD, k_g from τ_a
+        return law_gains(cls.id, robot)  # K1 = ω²D_c, K2 = σ = 2ζωD, k_g from τ_a
 
     def _signals(self, q, v, ref):
         r, rd, _ = ref

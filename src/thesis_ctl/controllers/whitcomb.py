@@ -52,7 +52,7 @@ class Whitcomb(AdaptiveController):
     def generic_gains(cls, robot):
         from thesis_ctl.tuning.design import law_gains
 
-        return law_gains(cls.id, robot)  # K1 = ω²D, K2 = 2ζωD, ε₀ = 0.1, k_g from τ_a
+        return law_gains(cls.id, robot)  # K1 = ω²D_c, K2 = 2ζωD, ε₀ = 0.1, k_g from τ_a
 
     def setup(self):
         self._k1 = self.gains["K1"]

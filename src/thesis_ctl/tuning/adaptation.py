@@ -18,6 +18,7 @@ __all__ = [
     "DEFAULT_TARGETS",
     "DesignTargets",
     "adaptation_gain",
+    "coupled_inertia",
     "design_inertia",
     "pd_gains",
     "retarget_adaptation_gain",
@@ -67,21 +68,42 @@ def design_inertia(robot: Robot) -> np.ndarray:
     return np.maximum(d, 1e-3 * max(float(d.max()), 1e-9))
 
 
+def coupled_inertia(robot: Robot) -> np.ndarray:
+    """D_c,i = D_i + Σ_{j≠i} |M_ij(q_home)| (n,): the design inertia (:func:`design_inertia`)
+    plus joint i's inertial coupling to the other joints at home (errata G9).
+
+    Since D_i ≥ M_ii(q_home), Gershgorin's row bound gives |(M(q_home) a)_i| ≤ D_c,i ‖a‖_∞ for
+    every acceleration a: a stiffness K_p,i ≥ ω² D_c,i holds the inertial torque of the whole
+    arm's motion on joint i to a static error of at most ‖a‖_∞ / ω². With D alone the Kinova
+    Gen3 7-DOF's joint 6 (M_66 = 0.0093 kg·m², coupled to joint 2 by 0.0665 and to joint 4 by
+    0.0337 at q = 0) left pd_gravity a 26 % tracking error there; D_c,6 = 12.3 D_6.
+    """
+    d = design_inertia(robot)
+    m = np.abs(arm_bounds(robot).m_home)
+    return d + m.sum(axis=1) - np.diag(m)
+
+
 def pd_gains(
     robot: Robot, targets: DesignTargets = DEFAULT_TARGETS
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(K_p, K_d) = (ω² D + ω B, 2ζω D) as vectors (n,): the diagonal gains of a PD-type law.
+    """(K_p, K_d) = (ω² D_c + ω B, 2ζω D) as vectors (n,): the diagonal gains of a PD-type law.
+
+    D is :func:`design_inertia`, D_c ≥ D :func:`coupled_inertia` (errata G9): the stiffness
+    holds the coupled inertial torque, while the damping stays on D, so that the fastest mode,
+    max eig(M⁻¹K_d), and with it the step, is that of the diagonal design (D_c in K_d too took
+    the Gen3's step from 1.7·10⁻⁴ to 1.4·10⁻⁵ s). A joint with D_c,i = c·D_i then has the local
+    poles of s² + 2ζωs + cω², at |s| = ω√c with damping ratio ζ/√c.
 
     B = diag(``robot.damping``), the URDF joint damping the plant applies (docs/plant.md). A
     joint whose damping dominates (b_i ≫ 2ζω D_i: the xarm7 wrist, b = 2 N·m·s against
     2ζωD = 0.017) is overdamped, with its slow pole near −K_p,i / b_i: the ω B term keeps it at
     about −ω. Without it xarm7's pd_gravity reached 191 % worst-joint error after 1 s on the
-    default plant (30 % with it); the ideal plant (B = 0) is unchanged.
+    default plant (30 % with it, before G9); the ideal plant (B = 0) is unchanged.
     """
     d = design_inertia(robot)
     w, z = targets.bandwidth, targets.damping
     b = np.maximum(robot.damping, 0.0)
-    return w * w * d + w * b, 2.0 * z * w * d
+    return w * w * coupled_inertia(robot) + w * b, 2.0 * z * w * d
 
 
 _KG_CACHE: dict[bytes, tuple[np.ndarray, float]] = {}

@@ -20,7 +20,10 @@ eig(M⁻¹D) spans [0.067, 33] on xarm7, [0.13, 55] on the Panda, [0.51, 28] on 
 The slowest mode sets the tracking, the fastest the step: :func:`~thesis_ctl.tuning.safe_dt`
 follows the fastest, k·max eig(M⁻¹D), not k (eig(M⁻¹ diag M) reaches 74 on a Franka FR3).
 Where a law multiplies by M̂ itself (computed torque), its gains are in 1/s² and 1/s and need
-no inertia.
+no inertia. The stiffness K_p of the PD-type laws is on the coupled inertia D_c = D + Σ_{j≠i}
+|M_ij(q_home)| (:func:`coupled_inertia`, errata G9): Gershgorin's row bound makes it hold the
+inertial torque the other joints' motion puts on joint i, which a light wrist with heavy
+neighbours cannot (the Gen3's joint 6, D_c = 12.3 D); their damping stays on D.
 
 **Adaptation gain.** With S the sliding variable and Y the regressor, the adaptive laws' error
 system is M Ṡ = −K S + Y θ̃, θ̃̇ = −Γ Yᵀ S; for a slow θ̃ its rate is λ(Γ^½ Yᵀ K⁻¹ Y Γ^½).
@@ -49,6 +52,7 @@ from thesis_ctl.tuning.adaptation import (
     DEFAULT_TARGETS,
     DesignTargets,
     adaptation_gain,
+    coupled_inertia,
     design_inertia,
     pd_gains,
     retarget_adaptation_gain,
@@ -59,6 +63,7 @@ __all__ = [
     "DEFAULT_TARGETS",
     "DesignTargets",
     "adaptation_gain",
+    "coupled_inertia",
     "design_inertia",
     "law_gains",
     "pd_gains",
@@ -77,8 +82,9 @@ def law_gains(law_id: str, robot: Robot, targets: DesignTargets = DEFAULT_TARGET
     The thesis symbols follow from ω, ζ, τ_a and the design inertia D (module docstring):
 
     * PD-type position/velocity gains (pd_gravity K_p/K_d, whitcomb/berghuis/accel/compensator
-      K1/K2, the compensators' and bounded's σ): K1 = ω²D + ωB (B the URDF joint damping,
-      :func:`pd_gains`), K2 = 2ζωD, σ = K2;
+      K1/K2, the compensators' and bounded's σ): K1 = ω²D_c + ωB (B the URDF joint damping,
+      D_c = D plus the off-diagonal row sum of |M(q_home)|, :func:`pd_gains`, errata G9),
+      K2 = 2ζωD, σ = K2;
     * computed torque and [8]'s K1/K2 inside M̂[·]: K_p = ω², K_d = 2ζω (1/s², 1/s);
     * adaptation k_g / Γ⁻¹: :func:`adaptation_gain` with the law's K on S, one entry per
       parameter of the ``auto`` parameterization (another one: :func:`retarget_adaptation_gain`);
