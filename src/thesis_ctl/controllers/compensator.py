@@ -143,7 +143,7 @@ class Compensator1(_Compensator):
     def generic_gains(cls, robot):
         from thesis_ctl.tuning.design import law_gains
 
-        return law_gains(cls.id, robot)  # λ₀ = ω/4, K2 = σ = 2ζωD, k_g from τ_a
+        return law_gains(cls.id, robot)  # λ₀ = 1, λ₀₁ = ½, K2 = σ = 2ζωD, k_g from τ_a (G4)
 
     def _signals(self, q, v, ref):
         r, rd, _ = ref
