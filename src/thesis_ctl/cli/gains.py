@@ -48,7 +48,8 @@ def cmd_gains(args) -> int:
         f"step: fastest closed-loop mode {rep['fastest_mode']:.4g} 1/s → RK4 step "
         f"{rep['linear_mode_dt']:.3g} s"
         + (
-            "; sgn terms: probed (0.5 s on the model, halved until it tracks within 2 %) → "
+            "; sgn terms: probed (0.5 s on the model, halved until it tracks within 2 %, "
+            "and once more next to a step that diverged) → "
             if rep["step_probe"]
             else " → "
         )

@@ -21,9 +21,9 @@ does not (a halving that leaves more than 80 % of it, e.g. an adaptation transie
 step's, and the larger step stands; if every step diverges the step is not the cause either,
 and the linear-mode step stands. The margin (errata G2): a step whose double diverged is not
 taken; the probe halves once more (the FR3's observer_signsign passed its 0.5 s probe at 0.25
-ms after 0.5 ms diverged, and its 3 s run diverged at 2.09 s at that step). With
-a boundary layer w the saturation's slope λ₁/w is a real, stiff mode and enters (the "λ1·dt/w ≲
-2" rule of the observer laws).
+ms after 0.5 ms diverged, and its 3 s run diverged at 2.09 s at that step). With a boundary
+layer w the saturation's slope λ₁/w is a real, stiff mode and enters (the "λ1·dt/w ≲ 2" rule of
+the observer laws).
 
 Why an error tolerance, not divergence alone (errata G2): at 1 ms the sliding-observer
 laws' chattering grows slowly on light arms and diverged after the old 0.3 s divergence-only
