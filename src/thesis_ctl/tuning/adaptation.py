@@ -78,7 +78,11 @@ def coupled_inertia(robot: Robot) -> np.ndarray:
     Gen3 7-DOF's joint 6 (M_66 = 0.0093 kg·m², coupled to joint 2 by 0.0665 and to joint 4 by
     0.0337 at q = 0) left pd_gravity a 26 % tracking error there; D_c,6 = 12.3 D_6.
     """
-    d = design_inertia(robot)
+    return _with_coupling(design_inertia(robot), robot)
+
+
+def _with_coupling(d: np.ndarray, robot: Robot) -> np.ndarray:
+    """d + Σ_{j≠i} |M_ij(q_home)|: :func:`coupled_inertia` from an already computed D."""
     m = np.abs(arm_bounds(robot).m_home)
     return d + m.sum(axis=1) - np.diag(m)
 
@@ -103,7 +107,7 @@ def pd_gains(
     d = design_inertia(robot)
     w, z = targets.bandwidth, targets.damping
     b = np.maximum(robot.damping, 0.0)
-    return w * w * coupled_inertia(robot) + w * b, 2.0 * z * w * d
+    return w * w * _with_coupling(d, robot) + w * b, 2.0 * z * w * d
 
 
 _KG_CACHE: dict[bytes, tuple[np.ndarray, float]] = {}
